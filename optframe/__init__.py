@@ -1,0 +1,45 @@
+"""optframe: a pluggable framework for bounded global and local optimisation.
+
+The core holds the contracts (:class:`Problem`, :class:`Evaluator`, :class:`Algorithm`,
+:class:`Result`), the registry of plugins, hybrid chains and :func:`minimize`. Algorithms and
+problems are plugins in ``optframe.algorithms`` and ``optframe.problems``, registered through
+entry points.
+"""
+
+from .algorithm import Algorithm, Outcome, Start
+from .chain import Chain, as_chain
+from .errors import (
+    BoundsError,
+    ObjectiveError,
+    OutOfBoundsError,
+    ParameterError,
+    RegistryError,
+    ShapeError,
+    SpecError,
+    UnknownNameError,
+)
+from .evaluator import Evaluator, IterationInfo
+from .minimize import minimize
+from .params import Params, param
+from .problem import FunctionProblem, Problem, as_problem
+from .registry import Alias, make_problem, register_algorithm, register_problem
+from .result import Result, Stopping
+from .seeding import make_rng, seed_sequence
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Algorithm", "Alias", "BoundsError", "Chain", "Evaluator", "FunctionProblem", "IterationInfo",
+    "ObjectiveError", "Outcome", "OutOfBoundsError", "ParameterError", "Params", "Problem",
+    "RegistryError", "Result", "ShapeError", "SpecError", "Start", "Stopping", "UnknownNameError",
+    "as_chain", "as_problem", "make_problem", "make_rng", "minimize", "param", "register_algorithm",
+    "register_problem", "seed_sequence",
+]
+
+
+def make_algorithm(spec: str) -> Chain:
+    """A configured chain from a spec string (one stage or many)."""
+    return Chain.from_spec(spec)
+
+
+__all__.append("make_algorithm")

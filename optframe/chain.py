@@ -1,0 +1,171 @@
+"""Hybrid chains and the run driver.
+
+A chain is data: a list of configured algorithms run in order on one evaluator (so they share
+one budget and one set of counters); each stage starts from the previous stage's population
+when it hands one over, and otherwise from the best point so far. ``em>mdfp`` is such a chain,
+and a single algorithm is a chain of one stage.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from .algorithm import Algorithm, Outcome, Start
+from .errors import RegistryError, SpecError, StopRun
+from .evaluator import Evaluator, IterationInfo
+from .problem import Problem
+from .registry import Alias, algorithms
+from .result import CONVERGED, STOP_REASONS, Result, Stopping
+from .seeding import SeedLike, make_rng
+from .spec import StageSpec, parse_chain
+
+_MAX_ALIAS_DEPTH = 8
+
+
+class Chain:
+    """Stages run in order on one shared evaluator. Build one from a spec with :meth:`from_spec`."""
+
+    def __init__(self, stages: Sequence[Algorithm]):
+        stages = list(stages)
+        if not stages:
+            raise SpecError("a chain needs at least one stage")
+        for s in stages:
+            if not isinstance(s, Algorithm):
+                raise TypeError(f"chain stages must be Algorithm instances, got {type(s).__name__}")
+        self.stages = stages
+
+    @classmethod
+    def from_spec(cls, spec: str) -> Chain:
+        """``"em(m=10)>mdfp(step=0.5)"`` -> a chain of configured algorithms (aliases expanded)."""
+        return cls(_build_stages(parse_chain(spec), depth=0))
+
+    @property
+    def spec(self) -> str:
+        return ">".join(s.spec for s in self.stages)
+
+    @property
+    def stochastic(self) -> bool:
+        return any(s.stochastic for s in self.stages)
+
+    def __repr__(self) -> str:
+        return f"<Chain {self.spec}>"
+
+    def run(
+        self,
+        problem: Problem,
+        *,
+        x0: Any = None,
+        seed: SeedLike = None,
+        stopping: Stopping | None = None,
+        callback: Callable[[IterationInfo], Any] | None = None,
+        nonfinite: str = "stop",
+        success_atol: float | None = None,
+    ) -> Result:
+        """Run every stage on ``problem`` and return the combined :class:`Result`."""
+        stopping = stopping or Stopping()
+        if self.stages[0].needs_finite_bounds and not problem.has_finite_bounds and x0 is None:
+            from .bounds import require_finite
+
+            require_finite(problem.lower, problem.upper, f"{self.stages[0].name} (the first stage, started without x0)")
+        start = Start.of(x0, problem.lower, problem.upper, problem.name)
+        rng = make_rng(seed)
+        ev = Evaluator(problem, max_evals=stopping.max_evals, max_time=stopping.max_time,
+                       target=stopping.target, nonfinite=nonfinite, callback=callback)
+        results: list[Result] = []
+        outcome: Outcome | None = None
+        for algorithm in self.stages:
+            outcome, stage_result, stopped = _run_stage(algorithm, ev, start, rng, stopping, success_atol)
+            results.append(stage_result)
+            if stopped:
+                break
+            start = _handoff(outcome, ev, start)
+        last = results[-1]
+        x, fun = _best(ev, start)
+        return Result(
+            x=x, fun=fun, nfev=ev.nfev, njev=ev.njev, nit=ev.nit,
+            success=_judge(problem, x, fun, last.stop_reason, success_atol),
+            message=last.message, time=ev.elapsed, stop_reason=last.stop_reason, trace=ev.trace,
+            stages=results if len(self.stages) > 1 else [], method=self.spec, problem=problem.name,
+            population=None if outcome is None else outcome.population,
+            population_f=None if outcome is None else outcome.population_f,
+        )
+
+
+def as_chain(method: str | Algorithm | Chain) -> Chain:
+    if isinstance(method, Chain):
+        return method
+    if isinstance(method, Algorithm):
+        return Chain([method])
+    if isinstance(method, str):
+        return Chain.from_spec(method)
+    raise TypeError(f"method must be a spec string, an Algorithm or a Chain, got {type(method).__name__}")
+
+
+def _build_stages(specs: list[StageSpec], depth: int) -> list[Algorithm]:
+    if depth > _MAX_ALIAS_DEPTH:
+        raise RegistryError("aliases nest too deeply (a cycle?)")
+    stages: list[Algorithm] = []
+    for stage in specs:
+        obj = algorithms.get(stage.name)
+        if isinstance(obj, Alias):
+            if stage.kwargs:
+                raise SpecError(f"{stage.name!r} is an alias for {obj.spec!r}; set parameters on its stages instead")
+            stages.extend(_build_stages(parse_chain(obj.spec), depth + 1))
+        elif isinstance(obj, type) and issubclass(obj, Algorithm):
+            stages.append(obj(**stage.kwargs))
+        else:
+            raise RegistryError(f"algorithm plugin {stage.name!r} is {obj!r}, not an Algorithm subclass or Alias")
+    return stages
+
+
+def _run_stage(algorithm: Algorithm, ev: Evaluator, start: Start, rng: np.random.Generator,
+               stopping: Stopping, success_atol: float | None) -> tuple[Outcome | None, Result, bool]:
+    """Run one stage; a StopRun signal ends it (and the chain) with the signal's reason."""
+    ev.stage = algorithm.name
+    nfev0, njev0, nit0, trace0, t0 = ev.nfev, ev.njev, ev.nit, ev.trace_length, time.perf_counter()
+    outcome: Outcome | None = None
+    try:
+        outcome = algorithm.run(ev, start, rng, stopping)
+        reason, detail, stopped = outcome.stop_reason, outcome.message, False
+    except StopRun as signal:  # budget, target, time, callback, non-finite value
+        reason, detail, stopped = signal.reason, str(signal), True
+    if reason not in STOP_REASONS:
+        raise RegistryError(f"algorithm {algorithm.name!r} returned unknown stop reason {reason!r}")
+    x, fun = _best(ev, start)
+    message = STOP_REASONS[reason] + (f": {detail}" if detail and detail != reason else "")
+    result = Result(
+        x=x, fun=fun, nfev=ev.nfev - nfev0, njev=ev.njev - njev0, nit=ev.nit - nit0,
+        success=_judge(ev.problem, x, fun, reason, success_atol), message=message,
+        time=time.perf_counter() - t0, stop_reason=reason, trace=ev.trace[trace0:], method=algorithm.spec,
+        problem=ev.problem.name,
+        population=None if outcome is None else outcome.population,
+        population_f=None if outcome is None else outcome.population_f,
+    )
+    return outcome, result, stopped
+
+
+def _handoff(outcome: Outcome | None, ev: Evaluator, previous: Start) -> Start:
+    if outcome is not None and outcome.population is not None:
+        return Start(outcome.population, outcome.population_f)
+    if ev.best_x is not None:
+        return Start(ev.best_x[None, :], np.array([ev.best_f]))
+    return previous
+
+
+def _best(ev: Evaluator, start: Start) -> tuple[np.ndarray, float]:
+    if ev.best_x is not None:
+        return ev.best_x.copy(), ev.best_f
+    point = start.best()
+    return (np.full(ev.n, np.nan) if point is None else point), float("inf")
+
+
+def _judge(problem: Problem, x: np.ndarray, fun: float, reason: str, atol: float | None) -> bool:
+    """The framework's judge: the problem's own test when it has one, else the stop reason."""
+    if not np.all(np.isfinite(x)):
+        return False
+    verdict = problem.judge(x, fun) if atol is None else problem.judge(x, fun, atol)
+    return reason in CONVERGED if verdict is None else bool(verdict)

@@ -1,0 +1,357 @@
+"""The evaluator: the one object through which an algorithm sees its problem.
+
+There is one evaluator per run, owned by the core and shared by every stage of a hybrid.
+It gives every algorithm the same fair accounting:
+
+* it counts function evaluations (``nfev``) and gradient calls (``njev``) exactly;
+* it enforces the evaluation budget exactly: a batch that would cross the budget is cut at the
+  budget, those evaluations are recorded, and :class:`~optframe.errors.BudgetExhausted` is
+  raised, so no algorithm ever receives a value past the budget;
+* it checks that every point lies inside the bounds (an algorithm that leaves the box has a
+  bug; bound handling is the algorithm's job, see :func:`optframe.bounds.project`);
+* it keeps the best point and a compact trace of ``(nfev, best f)`` at each improvement;
+* it ends the run on a target value or a wall-time limit;
+* it supplies counted central finite-difference gradients when the problem has none.
+
+Non-finite values (the one documented policy)
+    ``nonfinite="stop"`` (default): a NaN or infinite objective value or gradient ends the run
+    with ``stop_reason="nonfinite"``; the message names the point and the value, and the best
+    finite point found so far is returned. ``nonfinite="inf"``: NaN and +inf objective values
+    are replaced by +inf (worse than everything) and the run goes on; -inf and non-finite
+    gradients still stop the run, since no algorithm can use them.
+
+Exceptions from user code
+    are re-raised as :class:`~optframe.errors.ObjectiveError` naming the problem and the point
+    (for a batch, the batch's first point unless the problem reports the exact one).
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .errors import (
+    BudgetExhausted,
+    CallbackStop,
+    ObjectiveError,
+    OptframeError,
+    OutOfBoundsError,
+    ShapeError,
+    StopRun,
+    TargetReached,
+    TimeLimitReached,
+    format_point,
+)
+from .problem import Problem
+
+_SMALL_N = 32  # up to this dimension a Python-level bounds check beats numpy's per-call cost
+_FD_STEP = np.finfo(float).eps ** (1 / 3)  # optimal relative step for central differences
+
+
+class NonFiniteStop(StopRun):
+    """NaN or infinity under ``nonfinite="stop"``."""
+
+    reason = "nonfinite"
+
+    def __init__(self, message: str, x: np.ndarray, value: Any):
+        super().__init__(message)
+        self.x = x
+        self.value = value
+
+
+@dataclass(frozen=True)
+class IterationInfo:
+    """What a callback receives at the end of each iteration of any algorithm."""
+
+    nit: int
+    nfev: int
+    njev: int
+    x: np.ndarray | None
+    fun: float
+    stage: str
+
+
+class Evaluator:
+    """Counted, bounded, budgeted access to a problem. See the module docstring for the policy.
+
+    Parameters
+    ----------
+    problem : Problem
+    max_evals : int, optional
+        Evaluation budget (function evaluations, finite-difference ones included).
+    max_time : float, optional
+        Wall-time limit in seconds, checked before each call.
+    target : float, optional
+        End the run as soon as the best value is ``<= target``.
+    nonfinite : {"stop", "inf"}
+    callback : callable, optional
+        ``callback(IterationInfo)``, called at the end of every iteration; returning True (or
+        raising ``StopIteration``) ends the run with ``stop_reason="callback"``.
+    """
+
+    def __init__(
+        self,
+        problem: Problem,
+        *,
+        max_evals: int | None = None,
+        max_time: float | None = None,
+        target: float | None = None,
+        nonfinite: str = "stop",
+        callback: Callable[[IterationInfo], Any] | None = None,
+    ):
+        if not isinstance(problem, Problem):
+            raise TypeError(f"Evaluator needs a Problem, got {type(problem).__name__}")
+        if nonfinite not in ("stop", "inf"):
+            raise ValueError(f"nonfinite must be 'stop' or 'inf', got {nonfinite!r}")
+        if max_evals is not None and (isinstance(max_evals, bool) or not isinstance(max_evals, int) or max_evals < 1):
+            raise ValueError(f"max_evals must be a positive integer, got {max_evals!r}")
+        if max_time is not None and not max_time > 0:
+            raise ValueError(f"max_time must be a positive number of seconds, got {max_time!r}")
+        self.problem = problem
+        self.n = problem.n
+        self.lower, self.upper = problem.bounds
+        self._lower_list, self._upper_list = self.lower.tolist(), self.upper.tolist()
+        self.max_evals = max_evals if max_evals is not None else math.inf
+        self.max_time = max_time
+        self.target = -math.inf if target is None else float(target)
+        self.nonfinite = nonfinite
+        self.callback = callback
+        self.stage = ""
+        self.nfev = 0
+        self.njev = 0
+        self.nit = 0
+        self.best_x: np.ndarray | None = None
+        self.best_f = math.inf
+        self._trace_nfev: list[int] = []
+        self._trace_f: list[float] = []
+        self.start_time = time.perf_counter()
+        self._deadline = math.inf if max_time is None else self.start_time + max_time
+        self._f = problem._evaluate
+        self._fg = problem._value_and_gradient
+        self._g = problem._gradient if problem.has_gradient else None
+
+    # ----------------------------------------------------------------- properties
+    @property
+    def remaining(self) -> float:
+        """Evaluations left in the budget (``inf`` without a budget)."""
+        return self.max_evals - self.nfev
+
+    @property
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.start_time
+
+    @property
+    def has_gradient(self) -> bool:
+        """Whether gradients are analytic (otherwise :meth:`grad` uses counted finite differences)."""
+        return self._g is not None
+
+    @property
+    def trace_length(self) -> int:
+        return len(self._trace_f)
+
+    @property
+    def trace(self) -> np.ndarray:
+        """``(m, 2)`` array of ``(nfev, best f)`` at every improvement of the best value."""
+        return np.column_stack([np.asarray(self._trace_nfev, dtype=float), np.asarray(self._trace_f)]) if self._trace_f else np.empty((0, 2))
+
+    # ----------------------------------------------------------------- evaluation
+    def __call__(self, x: np.ndarray) -> float:
+        """``f(x)`` for one point ``(n,)``."""
+        x = np.asarray(x, dtype=float)
+        if x.shape != (self.n,):
+            raise ShapeError(f"{self.problem.name}: point has shape {x.shape}, expected ({self.n},)")
+        self._before(1)
+        self._check_point(x)
+        f = float(self._user(self._f, x[None, :], x)[0])
+        self.nfev += 1
+        if f < self.best_f:
+            self._improve(x, f, self.nfev)
+        elif f - f != 0.0:  # NaN or infinity
+            f = self._nonfinite_value(x, f)
+        return f
+
+    def batch(self, X: np.ndarray) -> np.ndarray:
+        """``f`` for a population ``(k, n)``; returns ``(k,)``."""
+        X = np.asarray(X, dtype=float)
+        if X.ndim != 2 or X.shape[1] != self.n:
+            raise ShapeError(f"{self.problem.name}: population has shape {X.shape}, expected (k, {self.n})")
+        k = X.shape[0]
+        if k == 0:
+            return np.empty(0)
+        if time.perf_counter() > self._deadline:
+            raise TimeLimitReached(f"wall-time limit of {self.max_time} s reached")
+        allowed = self.max_evals - self.nfev
+        if allowed <= 0:
+            raise BudgetExhausted(f"evaluation budget of {self.max_evals} spent")
+        cut = k > allowed
+        if cut:
+            X = X[: int(allowed)]
+        self._check_batch(X)
+        values = np.asarray(self._user(self._f, X, X[0]), dtype=float)
+        if values.shape != (X.shape[0],):
+            raise ShapeError(f"{self.problem.name}: _evaluate returned shape {values.shape}, expected ({X.shape[0]},)")
+        first = self.nfev
+        self.nfev += X.shape[0]
+        values = self._record_batch(X, values, first)
+        if cut:
+            raise BudgetExhausted(f"evaluation budget of {self.max_evals} spent")
+        return values
+
+    def grad(self, x: np.ndarray) -> np.ndarray:
+        """Gradient at one point: analytic when the problem has one, else counted finite differences."""
+        x = self._point(x)
+        if self._g is None:
+            return self._fd_gradient(x)
+        self._before(0)
+        self._check_point(x)
+        g = np.asarray(self._user(self._g, x[None, :], x), dtype=float).reshape(self.n)
+        self.njev += 1
+        self._check_gradient(x, g)
+        return g
+
+    def value_and_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
+        """``(f(x), grad f(x))``: one evaluation and one gradient call, computed together when the
+        problem shares the work (e.g. forward kinematics)."""
+        x = self._point(x)
+        if self._g is None:
+            f = self(x)
+            return f, self._fd_gradient(x)
+        self._before(1)
+        self._check_point(x)
+        f, g = self._user(self._fg, x[None, :], x)
+        f, g = float(np.asarray(f).reshape(-1)[0]), np.asarray(g, dtype=float).reshape(self.n)
+        self.nfev += 1
+        self.njev += 1
+        if f < self.best_f:
+            self._improve(x, f, self.nfev)
+        elif f - f != 0.0:
+            f = self._nonfinite_value(x, f)
+        self._check_gradient(x, g)
+        return f, g
+
+    def iteration(self, x: np.ndarray | None = None, fun: float | None = None) -> None:
+        """Mark the end of one iteration of the running algorithm (drives ``nit`` and the callback)."""
+        self.nit += 1
+        if self.callback is None:
+            return
+        info = IterationInfo(self.nit, self.nfev, self.njev, self.best_x if x is None else x,
+                             self.best_f if fun is None else fun, self.stage)
+        try:
+            stop = self.callback(info)
+        except StopIteration:
+            stop = True
+        if stop:
+            raise CallbackStop("callback asked to stop")
+
+    # ----------------------------------------------------------------- internals
+    def _point(self, x: np.ndarray) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        if x.shape != (self.n,):
+            raise ShapeError(f"{self.problem.name}: point has shape {x.shape}, expected ({self.n},)")
+        return x
+
+    def _before(self, cost: int) -> None:
+        if self.nfev + cost > self.max_evals:
+            raise BudgetExhausted(f"evaluation budget of {self.max_evals} spent")
+        if time.perf_counter() > self._deadline:
+            raise TimeLimitReached(f"wall-time limit of {self.max_time} s reached")
+
+    def _check_point(self, x: np.ndarray) -> None:
+        if self.n <= _SMALL_N:
+            xl = x.tolist()
+            inside = all(map(operator.le, self._lower_list, xl)) and all(map(operator.le, xl, self._upper_list))
+        else:
+            inside = not ((x < self.lower) | (x > self.upper) | np.isnan(x)).any()
+        if not inside:
+            self._out_of_bounds(x[None, :])
+
+    def _check_batch(self, X: np.ndarray) -> None:
+        if ((X < self.lower) | (X > self.upper) | np.isnan(X)).any():
+            self._out_of_bounds(X)
+
+    def _out_of_bounds(self, X: np.ndarray) -> None:
+        bad = ~((X >= self.lower) & (X <= self.upper))
+        row, col = np.argwhere(bad)[0]
+        raise OutOfBoundsError(
+            f"{self.problem.name}: point {format_point(X[row])} is outside the bounds: variable {col} = "
+            f"{X[row, col]!r} not in [{self.lower[col]!r}, {self.upper[col]!r}]"
+            + (f" (stage {self.stage!r})" if self.stage else "")
+        )
+
+    def _user(self, func: Callable[..., Any], X: np.ndarray, x_for_message: np.ndarray) -> Any:
+        try:
+            return func(X)
+        except (OptframeError, StopRun):
+            raise
+        except Exception as exc:
+            where = f"x = {format_point(x_for_message)}" + (f" (in a batch of {X.shape[0]})" if X.shape[0] > 1 else "")
+            raise ObjectiveError(
+                f"{self.problem.name}: objective raised {type(exc).__name__}: {exc} at {where}", x_for_message
+            ) from exc
+
+    def _improve(self, x: np.ndarray, f: float, count: int) -> None:
+        self.best_f = f
+        self.best_x = x.copy()
+        self._trace_nfev.append(count)
+        self._trace_f.append(f)
+        if f <= self.target:
+            raise TargetReached(f"target f <= {self.target!r} reached")
+
+    def _record_batch(self, X: np.ndarray, values: np.ndarray, first_count: int) -> np.ndarray:
+        """Update the best point from a batch whose first point was evaluation ``first_count + 1``."""
+        raw, bad = values, -1
+        total = values.sum()
+        if total - total != 0.0:  # some value is NaN or infinite (or the sum overflowed)
+            finite = np.isfinite(values)
+            if not finite.all():
+                if self.nonfinite == "inf" and not (values == -math.inf).any():
+                    values = np.where(finite, values, math.inf)
+                else:
+                    bad = int(np.flatnonzero(~finite)[0])
+                    values = np.where(finite, values, math.inf)
+        i = int(values.argmin())
+        if values[i] < self.best_f:
+            self._improve(X[i], float(values[i]), first_count + i + 1)
+        if bad >= 0:
+            self._nonfinite_value(X[bad], float(raw[bad]))
+        return values
+
+    def _nonfinite_value(self, x: np.ndarray, f: float) -> float:
+        if self.nonfinite == "inf" and not f == -math.inf:
+            return math.inf
+        raise NonFiniteStop(f"{self.problem.name}: objective returned {f} at x = {format_point(x)}", x.copy(), f)
+
+    def _check_gradient(self, x: np.ndarray, g: np.ndarray) -> None:
+        s = g.sum()
+        if s - s != 0.0 and not np.isfinite(g).all():
+            raise NonFiniteStop(
+                f"{self.problem.name}: gradient is not finite ({format_point(g)}) at x = {format_point(x)}", x.copy(), g
+            )
+
+    def _fd_gradient(self, x: np.ndarray) -> np.ndarray:
+        """Central differences with steps that stay inside the bounds (one-sided at a bound).
+
+        Costs 2n counted evaluations (fewer at a bound), plus one gradient call in ``njev``.
+        """
+        n = self.n
+        h = _FD_STEP * np.maximum(1.0, np.abs(x))
+        room_up, room_down = self.upper - x, x - self.lower
+        fwd = np.minimum(h, room_up)
+        bwd = np.minimum(h, room_down)
+        degenerate = (fwd <= 0) & (bwd <= 0)  # a fixed variable (lower == upper)
+        fwd[degenerate] = bwd[degenerate] = 0.0
+        points = np.concatenate([x + np.diag(fwd), x - np.diag(bwd)])
+        values = self.batch(np.clip(points, self.lower, self.upper))
+        self.njev += 1
+        span = fwd + bwd
+        span[degenerate] = 1.0
+        g = (values[:n] - values[n:]) / span
+        g[degenerate] = 0.0
+        self._check_gradient(x, g)
+        return g

@@ -1,0 +1,121 @@
+"""Typed, documented, validated algorithm parameters.
+
+Each algorithm declares a frozen dataclass of parameters whose fields are made with
+:func:`param`; the base class checks types and ranges when an instance is built, so a spec
+string like ``em(m=1.5)`` fails at once with a message naming the parameter and the value.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+from typing import Any, Literal, Union, get_args, get_origin
+
+from .errors import ParameterError, suggest
+
+
+def param(default: Any, doc: str, *, low: float | None = None, high: float | None = None,
+          low_open: bool = False, high_open: bool = False) -> Any:
+    """A parameter field: its default, a one-line doc (with the paper's symbol where there is one)
+    and an optional range ``[low, high]`` (open at an end when ``low_open``/``high_open``)."""
+    meta = {"doc": doc, "low": low, "high": high, "low_open": low_open, "high_open": high_open}
+    return dataclasses.field(default=default, metadata=meta)
+
+
+@dataclasses.dataclass(frozen=True)
+class Params:
+    """Base class of every parameters dataclass."""
+
+    def __post_init__(self) -> None:
+        hints = typing.get_type_hints(type(self))
+        for f in dataclasses.fields(self):
+            value = _coerce(getattr(self, f.name), hints[f.name], self._who(f.name))
+            object.__setattr__(self, f.name, value)
+            _check_range(value, f, self._who(f.name))
+
+    @classmethod
+    def _who(cls, name: str) -> str:
+        return f"{cls.__qualname__}.{name}"
+
+    @classmethod
+    def build(cls, owner: str, **kwargs: Any) -> Params:
+        """Instantiate from keyword arguments, naming ``owner`` and the valid choices on error."""
+        names = [f.name for f in dataclasses.fields(cls)]
+        for key in kwargs:
+            if key not in names:
+                raise ParameterError(f"{owner}: " + suggest(key, names, "parameter"))
+        try:
+            return cls(**kwargs)
+        except ParameterError as exc:
+            raise ParameterError(f"{owner}: {exc}") from None
+
+    @classmethod
+    def describe(cls) -> list[dict[str, Any]]:
+        """One row per parameter: name, type, default, doc (for ``optframe list``)."""
+        hints = typing.get_type_hints(cls)
+        return [{"name": f.name, "type": _type_name(hints[f.name]), "default": f.default,
+                 "doc": f.metadata.get("doc", "")} for f in dataclasses.fields(cls)]
+
+
+def _type_name(tp: Any) -> str:
+    if get_origin(tp) is Literal:
+        return " | ".join(repr(a) for a in get_args(tp))
+    if get_origin(tp) is Union or str(get_origin(tp)) == "<class 'types.UnionType'>":
+        return " | ".join(_type_name(a) for a in get_args(tp))
+    return "None" if tp is type(None) else getattr(tp, "__name__", str(tp))
+
+
+def _coerce(value: Any, tp: Any, who: str) -> Any:
+    """Check ``value`` against a simple annotation (int, float, bool, str, Literal, Optional)."""
+    origin = get_origin(tp)
+    if origin is Literal:
+        if value in get_args(tp):
+            return value
+        raise ParameterError(f"{who} must be one of {', '.join(map(repr, get_args(tp)))}; got {value!r}")
+    if origin is Union or (origin is not None and str(origin) == "<class 'types.UnionType'>"):
+        errors = []
+        for option in get_args(tp):
+            try:
+                return _coerce(value, option, who)
+            except ParameterError as exc:
+                errors.append(str(exc))
+        raise ParameterError(f"{who} must be {_type_name(tp)}; got {value!r}")
+    if tp is type(None):
+        if value is None:
+            return None
+        raise ParameterError(f"{who} must be None; got {value!r}")
+    if tp is bool:
+        if isinstance(value, bool):
+            return value
+    elif tp is int:
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+        if isinstance(value, float) and value.is_integer():
+            return int(value)
+    elif tp is float:
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            if math.isnan(value):
+                raise ParameterError(f"{who} must be a number, got NaN")
+            return float(value)
+    elif tp is str:
+        if isinstance(value, str):
+            return value
+    elif tp is Any:
+        return value
+    raise ParameterError(f"{who} must be {_type_name(tp)}; got {value!r} ({type(value).__name__})")
+
+
+def _check_range(value: Any, f: dataclasses.Field, who: str) -> None:
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        return
+    low, high = f.metadata.get("low"), f.metadata.get("high")
+    lo_open, hi_open = f.metadata.get("low_open"), f.metadata.get("high_open")
+    too_low = low is not None and (value <= low if lo_open else value < low)
+    too_high = high is not None and (value >= high if hi_open else value > high)
+    if too_low or too_high:
+        left = "(" if lo_open else "["
+        right = ")" if hi_open else "]"
+        lo_txt = "-inf" if low is None else repr(low)
+        hi_txt = "inf" if high is None else repr(high)
+        raise ParameterError(f"{who} = {value!r} is outside {left}{lo_txt}, {hi_txt}{right}")

@@ -1,0 +1,110 @@
+"""Spec strings: ``em(m=10, max_iter=30)>mdfp(step=0.5)`` describes a configured chain.
+
+Grammar::
+
+    chain  := stage ('>' stage)*
+    stage  := name [ '(' key=value (',' key=value)* ')' ]
+    name   := letters, digits, '_', '-', '.', ':' (starting with a letter or '_')
+    value  := a Python literal (number, 'string', True, False, None, tuple, list) or a bare word
+              (taken as a string)
+"""
+
+from __future__ import annotations
+
+import ast
+import re
+from dataclasses import dataclass, field
+from typing import Any
+
+from .errors import SpecError
+
+_NAME = re.compile(r"[A-Za-z_][\w.\-:]*\Z")
+
+
+@dataclass(frozen=True)
+class StageSpec:
+    name: str
+    kwargs: dict[str, Any] = field(default_factory=dict)
+
+    def __str__(self) -> str:
+        if not self.kwargs:
+            return self.name
+        return f"{self.name}({', '.join(f'{k}={v!r}' for k, v in self.kwargs.items())})"
+
+
+def split_top_level(text: str, sep: str) -> list[str]:
+    """Split ``text`` at ``sep`` outside parentheses, brackets and quotes."""
+    parts, depth, quote, start = [], 0, "", 0
+    for i, ch in enumerate(text):
+        if quote:
+            if ch == quote:
+                quote = ""
+        elif ch in "'\"":
+            quote = ch
+        elif ch in "([":
+            depth += 1
+        elif ch in ")]":
+            depth -= 1
+            if depth < 0:
+                raise SpecError(f"unbalanced ')' at position {i} in {text!r}")
+        elif ch == sep and depth == 0:
+            parts.append(text[start:i])
+            start = i + 1
+    if quote:
+        raise SpecError(f"unterminated string in {text!r}")
+    if depth:
+        raise SpecError(f"unbalanced '(' in {text!r}")
+    parts.append(text[start:])
+    return parts
+
+
+def parse_stage(text: str, whole: str | None = None) -> StageSpec:
+    """Parse one ``name(key=value, ...)``."""
+    whole = whole if whole is not None else text
+    stage = text.strip()
+    if not stage:
+        raise SpecError(f"empty stage in spec {whole!r}")
+    paren = stage.find("(")
+    name = (stage if paren < 0 else stage[:paren]).strip()
+    if not _NAME.match(name):
+        raise SpecError(f"bad name {name!r} in spec {whole!r} (names use letters, digits, '_', '-', '.', ':')")
+    if paren < 0:
+        return StageSpec(name)
+    if not stage.endswith(")"):
+        raise SpecError(f"stage {stage!r} in spec {whole!r} must end with ')'")
+    return StageSpec(name, _parse_kwargs(stage[paren + 1:-1], stage, whole))
+
+
+def parse_chain(text: str) -> list[StageSpec]:
+    """Parse a whole spec into its stages."""
+    if not isinstance(text, str):
+        raise SpecError(f"a spec must be a string, got {type(text).__name__}")
+    return [parse_stage(part, text) for part in split_top_level(text, ">")]
+
+
+def _parse_kwargs(args: str, stage: str, whole: str) -> dict[str, Any]:
+    if not args.strip():
+        return {}
+    try:
+        call = ast.parse(f"_({args})", mode="eval").body
+    except SyntaxError as exc:
+        raise SpecError(f"cannot parse the parameters of {stage!r} in spec {whole!r}: {exc.msg}") from None
+    if not isinstance(call, ast.Call) or call.args:
+        raise SpecError(f"parameters of {stage!r} in spec {whole!r} must be key=value pairs")
+    kwargs: dict[str, Any] = {}
+    for kw in call.keywords:
+        if kw.arg is None:
+            raise SpecError(f"'**' is not allowed in {stage!r}")
+        if kw.arg in kwargs:
+            raise SpecError(f"parameter {kw.arg!r} given twice in {stage!r}")
+        kwargs[kw.arg] = _literal(kw.value, kw.arg, stage)
+    return kwargs
+
+
+def _literal(node: ast.AST, key: str, stage: str) -> Any:
+    if isinstance(node, ast.Name):
+        return node.id
+    try:
+        return ast.literal_eval(node)
+    except ValueError:
+        raise SpecError(f"value of {key!r} in {stage!r} is not a literal: {ast.unparse(node)!r}") from None
