@@ -46,8 +46,8 @@ class Start:
         if bad.any():
             row, col = np.argwhere(bad)[0]
             raise OutOfBoundsError(
-                f"{name}: x0 {format_point(X[row])} is outside the bounds: variable {col} = {X[row, col]!r} "
-                f"not in [{lower[col]!r}, {upper[col]!r}]"
+                f"{name}: x0 {format_point(X[row])} is outside the bounds: variable {col} = {float(X[row, col])!r} "
+                f"not in [{float(lower[col])!r}, {float(upper[col])!r}]"
             )
         return cls(points=X)
 

@@ -22,6 +22,8 @@ def check_bounds(lower: Any, upper: Any, n: int | None = None, *, name: str = "p
     except (TypeError, ValueError) as exc:
         raise BoundsError(f"{name}: bounds must be numbers, got lower={lower!r}, upper={upper!r}") from exc
     if n is None:
+        if lo.ndim and up.ndim and lo.shape != up.shape:
+            raise BoundsError(f"{name}: lower bounds have shape {lo.shape} but upper bounds have shape {up.shape}")
         n = max(lo.size if lo.ndim else 1, up.size if up.ndim else 1)
     if n < 1:
         raise BoundsError(f"{name}: dimension must be at least 1, got {n}")
@@ -33,7 +35,7 @@ def check_bounds(lower: Any, upper: Any, n: int | None = None, *, name: str = "p
     bad = np.flatnonzero(lo > up)
     if bad.size:
         i = bad[0]
-        raise BoundsError(f"{name}: lower bound {lo[i]!r} > upper bound {up[i]!r} for variable {i}")
+        raise BoundsError(f"{name}: lower bound {float(lo[i])!r} > upper bound {float(up[i])!r} for variable {i}")
     lo.setflags(write=False)
     up.setflags(write=False)
     return lo, up
@@ -72,7 +74,7 @@ def require_finite(lower: np.ndarray, upper: np.ndarray, who: str) -> None:
     if bad.size:
         i = bad[0]
         raise BoundsError(
-            f"{who} needs finite bounds, but variable {i} has bounds [{lower[i]}, {upper[i]}]"
+            f"{who} needs finite bounds, but variable {i} has bounds [{float(lower[i])}, {float(upper[i])}]"
         )
 
 

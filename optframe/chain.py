@@ -27,25 +27,39 @@ _MAX_ALIAS_DEPTH = 8
 
 
 class Chain:
-    """Stages run in order on one shared evaluator. Build one from a spec with :meth:`from_spec`."""
+    """Stages run in order on one shared evaluator. Build one from a spec with :meth:`from_spec`.
 
-    def __init__(self, stages: Sequence[Algorithm]):
+    ``tops[i] = k`` makes stage ``i`` a multi-start stage: it runs once from each of the ``k``
+    best points handed over by the previous stage (spec option ``top=k``, e.g. ``em>lm(top=8)``),
+    and hands the ``k`` refined points on as its population. This is how several distinct
+    solutions are found in one run.
+    """
+
+    def __init__(self, stages: Sequence[Algorithm], tops: Sequence[int | None] | None = None):
         stages = list(stages)
         if not stages:
             raise SpecError("a chain needs at least one stage")
         for s in stages:
             if not isinstance(s, Algorithm):
                 raise TypeError(f"chain stages must be Algorithm instances, got {type(s).__name__}")
+        tops = list(tops) if tops is not None else [None] * len(stages)
+        if len(tops) != len(stages):
+            raise ValueError(f"tops has {len(tops)} entries for {len(stages)} stages")
+        for s, k in zip(stages, tops):
+            if k is not None and (isinstance(k, bool) or not isinstance(k, int) or k < 1):
+                raise SpecError(f"{s.name}: top must be a positive integer, got {k!r}")
         self.stages = stages
+        self.tops = tops
 
     @classmethod
     def from_spec(cls, spec: str) -> Chain:
         """``"em(m=10)>mdfp(step=0.5)"`` -> a chain of configured algorithms (aliases expanded)."""
-        return cls(_build_stages(parse_chain(spec), depth=0))
+        built = _build_stages(parse_chain(spec), depth=0)
+        return cls([a for a, _ in built], [k for _, k in built])
 
     @property
     def spec(self) -> str:
-        return ">".join(s.spec for s in self.stages)
+        return ">".join(_stage_spec(s, k) for s, k in zip(self.stages, self.tops))
 
     @property
     def stochastic(self) -> bool:
@@ -77,8 +91,8 @@ class Chain:
                        target=stopping.target, nonfinite=nonfinite, callback=callback)
         results: list[Result] = []
         outcome: Outcome | None = None
-        for algorithm in self.stages:
-            outcome, stage_result, stopped = _run_stage(algorithm, ev, start, rng, stopping, success_atol)
+        for algorithm, top in zip(self.stages, self.tops):
+            outcome, stage_result, stopped = _run_stage(algorithm, top, ev, start, rng, stopping, success_atol)
             results.append(stage_result)
             if stopped:
                 break
@@ -105,34 +119,51 @@ def as_chain(method: str | Algorithm | Chain) -> Chain:
     raise TypeError(f"method must be a spec string, an Algorithm or a Chain, got {type(method).__name__}")
 
 
-def _build_stages(specs: list[StageSpec], depth: int) -> list[Algorithm]:
+def _stage_spec(algorithm: Algorithm, top: int | None) -> str:
+    if top is None:
+        return algorithm.spec
+    inner = algorithm.spec
+    if inner.endswith(")"):
+        return f"{inner[:-1]}, top={top})"
+    return f"{inner}(top={top})"
+
+
+def _build_stages(specs: list[StageSpec], depth: int) -> list[tuple[Algorithm, int | None]]:
     if depth > _MAX_ALIAS_DEPTH:
         raise RegistryError("aliases nest too deeply (a cycle?)")
-    stages: list[Algorithm] = []
+    stages: list[tuple[Algorithm, int | None]] = []
     for stage in specs:
         obj = algorithms.get(stage.name)
+        kwargs = dict(stage.kwargs)
+        top = kwargs.pop("top", None)  # reserved: a chain option, not an algorithm parameter
         if isinstance(obj, Alias):
-            if stage.kwargs:
+            if kwargs or top is not None:
                 raise SpecError(f"{stage.name!r} is an alias for {obj.spec!r}; set parameters on its stages instead")
             stages.extend(_build_stages(parse_chain(obj.spec), depth + 1))
         elif isinstance(obj, type) and issubclass(obj, Algorithm):
-            stages.append(obj(**stage.kwargs))
+            stages.append((obj(**kwargs), top))
         else:
             raise RegistryError(f"algorithm plugin {stage.name!r} is {obj!r}, not an Algorithm subclass or Alias")
     return stages
 
 
-def _run_stage(algorithm: Algorithm, ev: Evaluator, start: Start, rng: np.random.Generator,
+def _run_stage(algorithm: Algorithm, top: int | None, ev: Evaluator, start: Start, rng: np.random.Generator,
                stopping: Stopping, success_atol: float | None) -> tuple[Outcome | None, Result, bool]:
     """Run one stage; a StopRun signal ends it (and the chain) with the signal's reason."""
     ev.stage = algorithm.name
     nfev0, njev0, nit0, trace0, t0 = ev.nfev, ev.njev, ev.nit, ev.trace_length, time.perf_counter()
     outcome: Outcome | None = None
+    refined = _Refined()
     try:
-        outcome = algorithm.run(ev, start, rng, stopping)
+        if top is None:
+            outcome = algorithm.run(ev, start, rng, stopping)
+        else:
+            outcome = _multistart(algorithm, top, ev, start, rng, stopping, refined)
         reason, detail, stopped = outcome.stop_reason, outcome.message, False
     except StopRun as signal:  # budget, target, time, callback, non-finite value
         reason, detail, stopped = signal.reason, str(signal), True
+        if refined.points:
+            outcome = refined.outcome(reason, detail)
     if reason not in STOP_REASONS:
         raise RegistryError(f"algorithm {algorithm.name!r} returned unknown stop reason {reason!r}")
     x, fun = _best(ev, start)
@@ -146,6 +177,40 @@ def _run_stage(algorithm: Algorithm, ev: Evaluator, start: Start, rng: np.random
         population_f=None if outcome is None else outcome.population_f,
     )
     return outcome, result, stopped
+
+
+class _Refined:
+    """The points refined so far by a multi-start stage (kept if a stop signal cuts it short)."""
+
+    def __init__(self) -> None:
+        self.points: list[np.ndarray] = []
+        self.values: list[float] = []
+        self.reasons: list[str] = []
+
+    def outcome(self, reason: str, detail: str = "") -> Outcome:
+        counts = {r: self.reasons.count(r) for r in dict.fromkeys(self.reasons)}
+        summary = ", ".join(f"{c} {r}" for r, c in counts.items())
+        message = f"{len(self.points)} starts ({summary})" + (f"; {detail}" if detail else "")
+        return Outcome(reason, message, np.array(self.points), np.array(self.values))
+
+
+def _multistart(algorithm: Algorithm, top: int, ev: Evaluator, start: Start, rng: np.random.Generator,
+                stopping: Stopping, refined: _Refined) -> Outcome:
+    """Run ``algorithm`` from each of the ``top`` best start points; hand over each one's best."""
+    ranked = start.ranked()
+    points = [None] if ranked.empty else list(ranked.points[:top])
+    values = [None] * len(points) if ranked.values is None else list(ranked.values[:top])
+    for x, f in zip(points, values):
+        ev.begin_scope()
+        single = Start() if x is None else Start(x[None, :], None if f is None else np.array([f]))
+        sub = algorithm.run(ev, single, rng, stopping)
+        keep_start = ev.scope_x is None or (f is not None and f <= ev.scope_f)
+        refined.points.append(x if keep_start else ev.scope_x)
+        refined.values.append((np.inf if f is None else f) if keep_start else ev.scope_f)
+        refined.reasons.append(sub.stop_reason)
+    ev.begin_scope()
+    last = refined.reasons[-1]
+    return refined.outcome("converged" if all(r in CONVERGED for r in refined.reasons) else last)
 
 
 def _handoff(outcome: Outcome | None, ev: Evaluator, previous: Start) -> Start:

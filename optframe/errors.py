@@ -104,6 +104,6 @@ def suggest(name: str, choices: Iterable[str], what: str) -> str:
     """Message for an unknown ``name`` with the closest match and the valid choices."""
     choices = sorted(choices)
     close = difflib.get_close_matches(name, choices, n=1, cutoff=0.5)
-    hint = f"; did you mean {close[0]!r}?" if close else ""
+    hint = f"; did you mean {close[0]!r}?" if close else "."
     valid = ", ".join(choices) if choices else "(none)"
     return f"unknown {what} {name!r}{hint} Valid {what}s: {valid}"

@@ -128,6 +128,10 @@ class Evaluator:
         self.nit = 0
         self.best_x: np.ndarray | None = None
         self.best_f = math.inf
+        # The scope best: the best point since begin_scope() (the whole run by default); it lets
+        # a chain refine several start points on one evaluator and keep each one's best.
+        self.scope_x: np.ndarray | None = None
+        self.scope_f = math.inf
         self._trace_nfev: list[int] = []
         self._trace_f: list[float] = []
         self.start_time = time.perf_counter()
@@ -170,10 +174,10 @@ class Evaluator:
         self._check_point(x)
         f = float(self._user(self._f, x[None, :], x)[0])
         self.nfev += 1
-        if f < self.best_f:
-            self._improve(x, f, self.nfev)
-        elif f - f != 0.0:  # NaN or infinity
+        if f - f != 0.0:  # NaN or infinity
             f = self._nonfinite_value(x, f)
+        if f < self.scope_f:
+            self._improve(x, f, self.nfev)
         return f
 
     def batch(self, X: np.ndarray) -> np.ndarray:
@@ -228,12 +232,16 @@ class Evaluator:
         f, g = float(np.asarray(f).reshape(-1)[0]), np.asarray(g, dtype=float).reshape(self.n)
         self.nfev += 1
         self.njev += 1
-        if f < self.best_f:
-            self._improve(x, f, self.nfev)
-        elif f - f != 0.0:
+        if f - f != 0.0:
             f = self._nonfinite_value(x, f)
+        if f < self.scope_f:
+            self._improve(x, f, self.nfev)
         self._check_gradient(x, g)
         return f, g
+
+    def begin_scope(self) -> None:
+        """Start tracking a separate best point (``scope_x``, ``scope_f``) from now on."""
+        self.scope_x, self.scope_f = None, math.inf
 
     def iteration(self, x: np.ndarray | None = None, fun: float | None = None) -> None:
         """Mark the end of one iteration of the running algorithm (drives ``nit`` and the callback)."""
@@ -280,7 +288,7 @@ class Evaluator:
         row, col = np.argwhere(bad)[0]
         raise OutOfBoundsError(
             f"{self.problem.name}: point {format_point(X[row])} is outside the bounds: variable {col} = "
-            f"{X[row, col]!r} not in [{self.lower[col]!r}, {self.upper[col]!r}]"
+            f"{float(X[row, col])!r} not in [{float(self.lower[col])!r}, {float(self.upper[col])!r}]"
             + (f" (stage {self.stage!r})" if self.stage else "")
         )
 
@@ -296,8 +304,13 @@ class Evaluator:
             ) from exc
 
     def _improve(self, x: np.ndarray, f: float, count: int) -> None:
+        """A new best of the current scope, and perhaps of the whole run (scope_f >= best_f)."""
+        self.scope_f = f
+        self.scope_x = x.copy()
+        if f >= self.best_f:
+            return
         self.best_f = f
-        self.best_x = x.copy()
+        self.best_x = self.scope_x
         self._trace_nfev.append(count)
         self._trace_f.append(f)
         if f <= self.target:
@@ -306,8 +319,7 @@ class Evaluator:
     def _record_batch(self, X: np.ndarray, values: np.ndarray, first_count: int) -> np.ndarray:
         """Update the best point from a batch whose first point was evaluation ``first_count + 1``."""
         raw, bad = values, -1
-        total = values.sum()
-        if total - total != 0.0:  # some value is NaN or infinite (or the sum overflowed)
+        if not math.isfinite(values.sum()):  # some value is NaN or infinite (or the sum overflowed)
             finite = np.isfinite(values)
             if not finite.all():
                 if self.nonfinite == "inf" and not (values == -math.inf).any():
@@ -316,7 +328,7 @@ class Evaluator:
                     bad = int(np.flatnonzero(~finite)[0])
                     values = np.where(finite, values, math.inf)
         i = int(values.argmin())
-        if values[i] < self.best_f:
+        if values[i] < self.scope_f:
             self._improve(X[i], float(values[i]), first_count + i + 1)
         if bad >= 0:
             self._nonfinite_value(X[bad], float(raw[bad]))
@@ -328,8 +340,7 @@ class Evaluator:
         raise NonFiniteStop(f"{self.problem.name}: objective returned {f} at x = {format_point(x)}", x.copy(), f)
 
     def _check_gradient(self, x: np.ndarray, g: np.ndarray) -> None:
-        s = g.sum()
-        if s - s != 0.0 and not np.isfinite(g).all():
+        if not math.isfinite(g.sum()) and not np.isfinite(g).all():
             raise NonFiniteStop(
                 f"{self.problem.name}: gradient is not finite ({format_point(g)}) at x = {format_point(x)}", x.copy(), g
             )
