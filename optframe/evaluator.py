@@ -14,11 +14,14 @@ It gives every algorithm the same fair accounting:
 * it supplies counted central finite-difference gradients when the problem has none.
 
 Non-finite values (the one documented policy)
-    ``nonfinite="stop"`` (default): a NaN or infinite objective value or gradient ends the run
-    with ``stop_reason="nonfinite"``; the message names the point and the value, and the best
-    finite point found so far is returned. ``nonfinite="inf"``: NaN and +inf objective values
-    are replaced by +inf (worse than everything) and the run goes on; -inf and non-finite
-    gradients still stop the run, since no algorithm can use them.
+    ``+inf`` is an ordinary value: "worse than every finite value" (an infeasible point, as in
+    scipy's and nlopt's conventions); it never becomes the best point. NaN and ``-inf`` are not
+    values: with ``nonfinite="stop"`` (default) they end the run with
+    ``stop_reason="nonfinite"``, the message naming the point and the value, and the best point
+    found so far is returned. With ``nonfinite="inf"``, NaN is replaced by ``+inf`` and the run
+    goes on (useful for population methods on objectives that fail in corners of the box);
+    ``-inf`` still ends the run, since it would become an unbeatable best. A gradient with any
+    NaN or infinite component always ends the run: no algorithm can use it.
 
 Exceptions from user code
     are re-raised as :class:`~optframe.errors.ObjectiveError` naming the problem and the point
@@ -117,6 +120,8 @@ class Evaluator:
         self.n = problem.n
         self.lower, self.upper = problem.bounds
         self._lower_list, self._upper_list = self.lower.tolist(), self.upper.tolist()
+        same = len(set(self._lower_list)) == 1 and len(set(self._upper_list)) == 1
+        self._uniform_bounds = (self._lower_list[0], self._upper_list[0]) if same else None
         self.max_evals = max_evals if max_evals is not None else math.inf
         self.max_time = max_time
         self.target = -math.inf if target is None else float(target)
@@ -174,7 +179,7 @@ class Evaluator:
         self._check_point(x)
         f = float(self._user(self._f, x[None, :], x)[0])
         self.nfev += 1
-        if f - f != 0.0:  # NaN or infinity
+        if f != f or f == -math.inf:
             f = self._nonfinite_value(x, f)
         if f < self.scope_f:
             self._improve(x, f, self.nfev)
@@ -188,7 +193,7 @@ class Evaluator:
         k = X.shape[0]
         if k == 0:
             return np.empty(0)
-        if time.perf_counter() > self._deadline:
+        if self.max_time is not None and time.perf_counter() > self._deadline:
             raise TimeLimitReached(f"wall-time limit of {self.max_time} s reached")
         allowed = self.max_evals - self.nfev
         if allowed <= 0:
@@ -232,7 +237,7 @@ class Evaluator:
         f, g = float(np.asarray(f).reshape(-1)[0]), np.asarray(g, dtype=float).reshape(self.n)
         self.nfev += 1
         self.njev += 1
-        if f - f != 0.0:
+        if f != f or f == -math.inf:
             f = self._nonfinite_value(x, f)
         if f < self.scope_f:
             self._improve(x, f, self.nfev)
@@ -275,12 +280,19 @@ class Evaluator:
             xl = x.tolist()
             inside = all(map(operator.le, self._lower_list, xl)) and all(map(operator.le, xl, self._upper_list))
         else:
-            inside = not ((x < self.lower) | (x > self.upper) | np.isnan(x)).any()
+            inside = bool(((x >= self.lower) & (x <= self.upper)).all())
         if not inside:
             self._out_of_bounds(x[None, :])
 
     def _check_batch(self, X: np.ndarray) -> None:
-        if ((X < self.lower) | (X > self.upper) | np.isnan(X)).any():
+        # Written so that NaN fails the comparison. With the same bounds on every variable
+        # (most test functions) two reductions are cheaper than elementwise comparisons.
+        if self._uniform_bounds is not None:
+            lo, up = self._uniform_bounds
+            inside = lo <= X.min() and X.max() <= up
+        else:
+            inside = ((X >= self.lower) & (X <= self.upper)).all()
+        if not inside:
             self._out_of_bounds(X)
 
     def _out_of_bounds(self, X: np.ndarray) -> None:
@@ -318,24 +330,31 @@ class Evaluator:
 
     def _record_batch(self, X: np.ndarray, values: np.ndarray, first_count: int) -> np.ndarray:
         """Update the best point from a batch whose first point was evaluation ``first_count + 1``."""
-        raw, bad = values, -1
-        if not math.isfinite(values.sum()):  # some value is NaN or infinite (or the sum overflowed)
-            finite = np.isfinite(values)
-            if not finite.all():
-                if self.nonfinite == "inf" and not (values == -math.inf).any():
-                    values = np.where(finite, values, math.inf)
-                else:
-                    bad = int(np.flatnonzero(~finite)[0])
-                    values = np.where(finite, values, math.inf)
-        i = int(values.argmin())
-        if values[i] < self.scope_f:
-            self._improve(X[i], float(values[i]), first_count + i + 1)
-        if bad >= 0:
-            self._nonfinite_value(X[bad], float(raw[bad]))
+        i = int(values.argmin())  # argmin returns the first NaN when there is one
+        v = float(values[i])
+        if v != v or v == -math.inf:
+            values, i = self._nonfinite_batch(X, values, first_count)
+            v = float(values[i])
+        if v < self.scope_f:
+            self._improve(X[i], v, first_count + i + 1)
         return values
 
+    def _nonfinite_batch(self, X: np.ndarray, values: np.ndarray, first_count: int) -> tuple[np.ndarray, int]:
+        """Apply the policy to a batch holding NaN or -inf: keep its best finite point, then stop or go on."""
+        bad = np.isnan(values) | (values == -math.inf)
+        clean = np.where(bad, math.inf, values)
+        i = int(clean.argmin())
+        stop = self.nonfinite == "stop" or bool((values == -math.inf).any())
+        if stop:
+            if clean[i] < self.scope_f:
+                self._improve(X[i], float(clean[i]), first_count + i + 1)
+            j = int(np.flatnonzero(bad)[0])
+            self._nonfinite_value(X[j], float(values[j]))
+        return clean, i
+
     def _nonfinite_value(self, x: np.ndarray, f: float) -> float:
-        if self.nonfinite == "inf" and not f == -math.inf:
+        """NaN or -inf at ``x``: +inf under ``nonfinite="inf"`` (NaN only), else end the run."""
+        if self.nonfinite == "inf" and f != -math.inf:
             return math.inf
         raise NonFiniteStop(f"{self.problem.name}: objective returned {f} at x = {format_point(x)}", x.copy(), f)
 

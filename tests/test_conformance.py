@@ -15,7 +15,7 @@ import pytest
 import optframe
 from optframe.registry import algorithms
 
-from conftest import SHIFT, make_sphere
+from support import SHIFT, make_sphere
 
 BUDGET = 300
 NAMES = algorithms.names()

@@ -21,7 +21,7 @@ from optframe.errors import (
 )
 from optframe.evaluator import Evaluator, NonFiniteStop
 
-from conftest import SHIFT, make_sphere
+from support import SHIFT, make_sphere
 
 
 def test_counts_and_best_point(sphere):
@@ -260,3 +260,22 @@ def test_property_any_point_outside_is_refused(bounds, offset, index, above):
     with pytest.raises(OutOfBoundsError):
         ev.batch(x[None, :])
     assert ev.nfev == 0
+
+
+def test_plus_inf_is_an_ordinary_worst_value():
+    ev = Evaluator(_nan_problem(float("inf")))
+    assert ev(np.array([0.9, 0.0])) == math.inf
+    assert ev.best_x is None  # +inf never becomes the best point
+    values = ev.batch(np.array([[0.9, 0.0], [0.2, 0.0]]))
+    assert values[0] == math.inf
+    np.testing.assert_array_equal(ev.best_x, [0.2, 0.0])
+
+
+def test_per_variable_bounds_are_checked_in_batches():
+    problem = optframe.FunctionProblem(lambda X: X.sum(axis=1), lower=[0, -5], upper=[1, 5], vectorized=True)
+    ev = Evaluator(problem)
+    ev.batch(np.array([[0.5, 4.0]]))
+    with pytest.raises(OutOfBoundsError, match="variable 0 = 2.0"):
+        ev.batch(np.array([[0.5, 4.0], [2.0, 0.0]]))
+    with pytest.raises(OutOfBoundsError):
+        ev.batch(np.array([[np.nan, 0.0]]))

@@ -1,0 +1,53 @@
+"""Shared test helpers: problems with known optima whose calls are counted independently of
+the evaluator, by wrapping the user's function."""
+
+from __future__ import annotations
+
+import numpy as np
+import optframe
+
+
+class Recorder:
+    """Wraps a vectorised objective (and gradient) and records every point it is given."""
+
+    def __init__(self, f, g=None):
+        self.f, self.g = f, g
+        self.points: list[np.ndarray] = []
+        self.grad_calls = 0
+
+    def fun(self, X):
+        X = np.atleast_2d(X)
+        self.points.append(X.copy())
+        return self.f(X)
+
+    def jac(self, X):
+        self.grad_calls += np.atleast_2d(X).shape[0]
+        return self.g(X)
+
+    @property
+    def nfev(self) -> int:
+        return int(sum(len(p) for p in self.points))
+
+    @property
+    def all_points(self) -> np.ndarray:
+        return np.concatenate(self.points) if self.points else np.empty((0, 0))
+
+
+SHIFT = np.array([0.3, -0.2, 0.1])
+
+
+def shifted_sphere(X):
+    return ((X - SHIFT) ** 2).sum(axis=1)
+
+
+def shifted_sphere_grad(X):
+    return 2 * (X - SHIFT)
+
+
+def make_sphere(with_gradient: bool = True) -> tuple[optframe.Problem, Recorder]:
+    rec = Recorder(shifted_sphere, shifted_sphere_grad)
+    problem = optframe.FunctionProblem(
+        rec.fun, [(-1.0, 1.0)] * 3, jac=rec.jac if with_gradient else None, vectorized=True,
+        name="shifted_sphere", f_star=0.0, x_star=SHIFT,
+    )
+    return problem, rec
