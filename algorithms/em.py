@@ -1,0 +1,251 @@
+"""Electromagnetism-like mechanism (EM) of Birbil & Fang (2003), as Yin, Wang & Wei (2011), Sec. 2, state it."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from optframe.algorithm import Algorithm, Outcome, Start
+from optframe.bounds import project, require_finite
+from optframe.evaluator import Evaluator
+from optframe.params import Params, param
+from optframe.result import Stopping
+
+#: Birbil & Fang's rule of thumb quoted in the paper's Sec. 2.5: 25 iterations per dimension.
+ITERATIONS_PER_DIMENSION = 25
+
+
+@dataclass(frozen=True)
+class EMParams(Params):
+    m: int = param(10, "m: population size (number of sample points, Sec. 2.1; the paper uses 10)", low=2)
+    max_iter: int | None = param(
+        30, "iterations (the paper: 30, or 100 for Trid(6) and Michalewicz(5)); None: 25 n (Sec. 2.5)", low=1)
+    target: float | None = param(
+        None, "stage target: end EM (only EM, not the run) once the best f <= target (the IK protocol: 0.1)")
+    local_search: Literal["off", "best", "all"] = param(
+        "off", "Birbil & Fang's local search: off (the paper's runs), on the best point, or on all points")
+    delta: float = param(1e-3, "delta: local-search step length as a fraction of max_k (u_k - l_k)",
+                         low=0, low_open=True)
+    lsiter: int = param(10, "LSITER: trial points per coordinate in the local search", low=1)
+
+
+class EM(Algorithm):
+    """Electromagnetism-like mechanism (Birbil & Fang 2003; Yin, Wang & Wei 2011, Eqs. 5-8).
+
+    A population of ``m`` points is attracted towards better points and repelled by worse ones.
+    Each iteration is: local search (optional), charges and total forces, movement.
+
+    * **Initialisation** (Eq. 5): ``theta_k^i = l_k + rand * (u_k - l_k)``. Start points, when
+      given, come first (best first, at most ``m``) and the rest is sampled uniformly; known
+      start values are not evaluated again.
+    * **Local search** (Birbil & Fang's ``Local(LSITER, delta)``, off by default as in the paper's
+      runs): for each selected point and each coordinate ``k`` a direction sign is drawn once
+      (``lambda_1 > 0.5``: up), then up to ``LSITER`` trials ``y_k = x_k +- lambda_2 * Length``
+      with ``lambda_2 ~ U(0, 1)`` and ``Length = delta * max_k (u_k - l_k)``; the first trial
+      that improves ``f`` replaces the point and ends that coordinate's trials. Deliberate
+      differences from Birbil & Fang's printed pseudo-code: the trial counter restarts for
+      every coordinate (the printed one is set once, so only the first coordinate would ever
+      be searched) and counts ``LSITER`` trials (the printed one starts at 1: ``LSITER - 1``),
+      and a trial is projected onto the box (the printed one may leave it). The selected
+      points are searched side by side, one batch of evaluations per trial.
+    * **Charges** (Eq. 6): ``q^i = exp(-n (f_i - f_best) / sum_k (f_k - f_best))`` with ``n``
+      the dimension; all charges are 1 when every value equals the best, and a point with the
+      value ``+inf`` (the evaluator's "worse than everything", also NaN under
+      ``nonfinite="inf"``) gets charge 0.
+    * **Total force** (Eq. 7): ``F^i = sum_{j != i} s_ij (theta^j - theta^i) q^i q^j /
+      ||theta^j - theta^i||^2`` with ``s_ij = +1`` (attraction) if ``f_j < f_i`` and ``-1``
+      (repulsion) otherwise; computed from the ``(m, m, n)`` array of pairwise differences.
+      Coincident points exert no force on each other.
+    * **Movement** (Eq. 8): every point but the best moves to ``theta^i + lambda F^i/||F^i||
+      R_NG`` with one ``lambda ~ U(0, 1)`` per point, where ``R_NG`` is the room left towards
+      the upper bound (``u_k - theta_k``) where the force component is positive and towards
+      the lower bound (``theta_k - l_k``) otherwise, so every point stays feasible (the result
+      is projected onto the box only to remove rounding). The best point does not move, and a
+      point with zero total force stays where it is (neither is evaluated again).
+
+    Stopping: ``max_iter`` iterations (``None``: ``25 n``), the stage ``target`` (which ends
+    only this stage, so a following local stage still runs; ``Stopping.target`` ends the whole
+    run), or the run's budget and time limit. The final population and its values are handed
+    to the next stage (``Outcome.population``, ``population_f``), best point first: the
+    population is kept in that order (row 0 is ``theta^best``) so that the moved points are
+    the contiguous rows ``1..m-1``.
+
+    Each iteration costs the evaluations of the moved points (``m - 1`` at most) plus those of
+    the local search; initialisation costs ``m`` (fewer with known start values).
+
+    Parameters
+    ----------
+    m : int
+        Population size (paper: 10).
+    max_iter : int or None
+        Number of iterations (paper: 30; 100 for Trid(6) and Michalewicz(5); ``None``: 25 n).
+    target : float or None
+        Stage target value: EM ends once its best value is ``<= target`` (stop reason ``"target"``).
+    local_search : {"off", "best", "all"}
+        Where Birbil & Fang's local search runs each iteration.
+    delta : float
+        Local-search step fraction ``delta``.
+    lsiter : int
+        Local-search trials per coordinate ``LSITER``.
+    """
+
+    name = "em"
+    Params = EMParams
+    role = "global"
+    stochastic = True
+    needs_finite_bounds = True
+
+    def run(self, evaluator: Evaluator, start: Start, rng: np.random.Generator, stopping: Stopping) -> Outcome:
+        p = self.params
+        lower, upper = evaluator.lower, evaluator.upper
+        require_finite(lower, upper, self.name)
+        n = evaluator.n
+        own = p.max_iter if p.max_iter is not None else ITERATIONS_PER_DIMENSION * n
+        cap = stopping.iteration_cap(own)
+        X, f = initial_population(evaluator, start, p.m, rng)  # kept best first: X[0] is theta^best
+        length = p.delta * float(np.max(upper - lower))
+        for it in range(cap):
+            if p.target is not None and f[0] <= p.target:
+                return self._outcome("target", f"best f {f[0]:.6g} <= target {p.target:g} after {it} iterations", X, f)
+            if p.local_search != "off":
+                local_search(evaluator, X, f, rng, length, p.lsiter, p.local_search == "all")
+                best_first(X, f)
+            F = total_force(X, f, charges(f, n, 0))
+            X = move(evaluator, X, f, F, rng)
+            evaluator.iteration()
+        if p.target is not None and f[0] <= p.target:
+            return self._outcome("target", f"best f {f[0]:.6g} <= target {p.target:g} after {cap} iterations", X, f)
+        return self._outcome("max_iter", f"{cap} iterations of {p.m} points", X, f)
+
+    @staticmethod
+    def _outcome(reason: str, message: str, X: np.ndarray, f: np.ndarray) -> Outcome:
+        return Outcome(reason, message, population=X.copy(), population_f=f.copy())
+
+
+def initial_population(evaluator: Evaluator, start: Start, m: int,
+                       rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 5: ``m`` points, the given start points first (best first), the rest uniform in the box.
+
+    Returns the population ``(m, n)`` and its values ``(m,)``; known start values are reused.
+    """
+    X = start.population(m, rng, evaluator.lower, evaluator.upper)
+    ranked = start.ranked()
+    if ranked.empty or ranked.values is None:
+        f = evaluator.batch(X)
+    else:
+        known = np.asarray(ranked.values[:m], dtype=float)
+        f = np.concatenate([known, evaluator.batch(X[known.size:])])
+    best_first(X, f)
+    return X, f
+
+
+def best_first(X: np.ndarray, f: np.ndarray, candidate: int | None = None) -> None:
+    """Swap the best point into row 0 in place (``candidate``: the only row that may beat row 0).
+
+    EM keeps its population in this order so that the best point, which never moves, is
+    ``X[0]`` and the moved points are the contiguous rows ``X[1:]``. Ties keep the incumbent.
+    """
+    k = int(f.argmin()) if candidate is None else candidate
+    if f[k] < f[0]:
+        X[[0, k]] = X[[k, 0]]
+        f[[0, k]] = f[[k, 0]]
+
+
+def charges(f: np.ndarray, n: int, best: int | None = None) -> np.ndarray:
+    """Eq. 6: ``q^i = exp(-n (f_i - f_best) / sum_k (f_k - f_best))``.
+
+    When every value equals the best (a zero denominator) all charges are 1; a value ``+inf``
+    gives charge 0 and is left out of the denominator (unless every value is ``+inf``: then
+    all are equal, and all charges are 1). ``best`` is the index of the best value when the
+    caller knows it.
+    """
+    f_best = f.min() if best is None else f[best]
+    if f_best == np.inf:
+        return np.ones_like(f)
+    diff = f - f_best
+    total = float(diff.sum())
+    if not math.isfinite(total):
+        finite = np.isfinite(diff)
+        total = float(diff[finite].sum())
+        diff = np.where(finite, diff, np.inf)
+    if total <= 0.0:
+        return np.where(np.isfinite(diff), 1.0, 0.0)
+    return np.exp(diff * (-n / total))
+
+
+def total_force(X: np.ndarray, f: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Eq. 7: the total force on every point, from the ``(m, m, n)`` pairwise differences.
+
+    ``D[i, j] = theta^j - theta^i``; point ``j`` attracts ``i`` when ``f_j < f_i`` and repels
+    it otherwise (ties repel, as Eq. 7's "others"); a point exerts no force on itself or on a
+    coincident point.
+    """
+    D = X - X[:, None]  # (m, m, n)
+    d2 = np.einsum("ijk,ijk->ij", D, D)
+    d2[d2 == 0.0] = np.inf  # the diagonal and coincident points: no force
+    # W_ij = s_ij q_i q_j / ||theta^j - theta^i||^2 with s_ij = +1 if f_j < f_i (attraction), else -1
+    W = np.where(f < f[:, None], q, -q) * (q[:, None] / d2)
+    return np.matmul(W[:, None, :], D)[:, 0, :]  # F^i = sum_j W_ij D_ij
+
+
+def move(evaluator: Evaluator, X: np.ndarray, f: np.ndarray, F: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Eq. 8: every point but the best (row 0) moves by ``lambda F/||F|| R_NG``; returns the new
+    population, best first again.
+
+    ``f`` is updated in place with the values of the moved points. ``lambda F_k R_NG,k`` is
+    ``lambda |F_k| (b_k - theta_k)`` with ``b_k`` the bound the force component points to, so a
+    moved point lies between ``theta`` and that bound. A point with zero total force stays
+    put and, like the best point, is not evaluated again.
+    """
+    lower, upper = evaluator.lower, evaluator.upper
+    m = X.shape[0]
+    norm = np.sqrt((F * F).sum(axis=1))
+    lam = rng.random(m)  # one lambda ~ U(0, 1) per point (drawn for all: a fixed stream)
+    lam[0] = 0.0
+    norm[0] = 1.0
+    still = norm.min() == 0.0  # rare: a point feels no force (its charge is 0, or the forces cancel)
+    if still:
+        moving = np.flatnonzero(norm > 0.0)[1:]
+        norm[norm == 0.0] = 1.0  # F is 0 there: no move
+    bound = np.where(F > 0.0, upper, lower)
+    Y = X + (np.abs(F) * (lam / norm)[:, None]) * (bound - X)
+    Y = project(Y, lower, upper)  # Eq. 8 keeps the box; this only removes rounding
+    if still:
+        values = evaluator.batch(Y[moving])
+        f[moving] = values
+        best_first(Y, f, int(moving[values.argmin()]) if moving.size else 0)
+    else:
+        values = evaluator.batch(Y[1:])
+        f[1:] = values
+        best_first(Y, f, int(values.argmin()) + 1)
+    return Y
+
+
+def local_search(evaluator: Evaluator, X: np.ndarray, f: np.ndarray, rng: np.random.Generator,
+                 length: float, lsiter: int, all_points: bool) -> None:
+    """Birbil & Fang's ``Local(LSITER, delta)`` in place, on all points or only the best.
+
+    Coordinate by coordinate: one random direction per point, then up to ``lsiter`` trial
+    steps of random length ``lambda_2 * length``; a point stops trying the coordinate at its
+    first improvement. The points still trying are evaluated together as one batch.
+    """
+    lower, upper = evaluator.lower, evaluator.upper
+    rows = np.arange(X.shape[0]) if all_points else np.array([int(f.argmin())])
+    for k in range(evaluator.n):
+        sign = np.where(rng.random(rows.size) > 0.5, 1.0, -1.0)
+        active = np.ones(rows.size, dtype=bool)
+        for _ in range(lsiter):
+            idx = np.flatnonzero(active)
+            if idx.size == 0:
+                break
+            Y = X[rows[idx]]
+            Y[:, k] += sign[idx] * rng.random(idx.size) * length
+            Y = project(Y, lower, upper)
+            fy = evaluator.batch(Y)
+            better = fy < f[rows[idx]]
+            X[rows[idx[better]]] = Y[better]
+            f[rows[idx[better]]] = fy[better]
+            active[idx[better]] = False

@@ -1,0 +1,420 @@
+"""The one quasi-Newton loop shared by MDFP, DFP and BFGS.
+
+A quasi-Newton method keeps an approximation ``H`` of the inverse Hessian, steps along
+``d = -H g`` and corrects ``H`` from the step ``p = x_{k+1} - x_k`` and the gradient change
+``q = g_{k+1} - g_k``. The three registered methods differ only in two strategies:
+
+* the **inverse-Hessian update**: :func:`dfp_update` (Yin, Wang & Wei 2011, Eq. 13 and Step 13
+  of MDFP) or :func:`bfgs_update`;
+* the **step rule**: :class:`FixedStep` (the paper's fixed step ``lambda``, MDFP Step 9) or
+  :class:`WolfeLineSearch` (a strong-Wolfe line search, the standard DFP and BFGS).
+
+Bounds are handled by projection (:func:`optframe.bounds.project`, the shared policy). The
+fixed step projects the trial point onto the box; the line search keeps to the feasible
+segment of ``x + a d`` and, with the active-set option, fixes the variables that sit at a
+bound with the gradient pointing out of the box, so the step is a descent step of the free
+variables.
+
+Every function value and gradient goes through the evaluator (``value_and_grad``: one
+evaluation and one gradient call per trial point), so counts, budget and best point are exact.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from optframe.algorithm import Outcome, Start
+from optframe.bounds import project
+from optframe.errors import ParameterError
+from optframe.evaluator import Evaluator
+from optframe.params import Params, param
+from optframe.result import Stopping
+
+#: An inverse-Hessian update from its ingredients ``(H, p, Hq, p^T q, q^T H q) -> H_new``
+#: (the loop computes the scalars once, for the safeguards and the update).
+InverseUpdate = Callable[[np.ndarray, np.ndarray, np.ndarray, float, float], np.ndarray]
+
+
+# --------------------------------------------------------------------- updates
+def dfp_from(H: np.ndarray, p: np.ndarray, Hq: np.ndarray, pq: float, qHq: float) -> np.ndarray:
+    """DFP inverse-Hessian update, Eq. 13 (Step 13 of MDFP), from ``Hq = H q``, ``p^T q``, ``q^T H q``.
+
+    ``H_{k+1} = H_k + p p^T / (p^T q) - H_k q q^T H_k / (q^T H_k q)``.
+    """
+    return H + p[:, None] * (p / pq) - Hq[:, None] * (Hq / qHq)
+
+
+def bfgs_from(H: np.ndarray, p: np.ndarray, Hq: np.ndarray, pq: float, qHq: float) -> np.ndarray:
+    """BFGS inverse-Hessian update (Nocedal & Wright 2006, Eq. 6.17), from ``Hq``, ``p^T q``, ``q^T H q``.
+
+    ``H_{k+1} = (I - rho p q^T) H_k (I - rho q p^T) + rho p p^T`` with ``rho = 1 / (p^T q)``,
+    expanded to ``H + (rho + rho^2 q^T H q) p p^T - rho (p (Hq)^T + Hq p^T)``.
+    """
+    rho = np.float64(1.0) / pq  # numpy division: p^T q = 0 gives inf (faithful mode), not an exception
+    cross = p[:, None] * (Hq * rho)
+    return H + p[:, None] * (p * (rho + rho * rho * qHq)) - cross - cross.T
+
+
+def dfp_update(H: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Eq. 13: ``H + p p^T / (p^T q) - H q q^T H / (q^T H q)`` (no safeguard)."""
+    Hq = H @ q
+    return dfp_from(H, p, Hq, p @ q, q @ Hq)
+
+
+def bfgs_update(H: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """The BFGS inverse update (no safeguard); see :func:`bfgs_from`."""
+    Hq = H @ q
+    return bfgs_from(H, p, Hq, p @ q, q @ Hq)
+
+
+#: Update name -> update from its ingredients.
+UPDATES: dict[str, InverseUpdate] = {"dfp": dfp_from, "bfgs": bfgs_from}
+
+
+# --------------------------------------------------------------------- step rules
+#: What a step rule returns: the accepted point ``(x_new, f(x_new), grad f(x_new), x_new - x)``,
+#: or a string saying why it found none.
+Trial = tuple  # tuple[np.ndarray, float, np.ndarray, np.ndarray]
+
+
+@dataclass(frozen=True)
+class FixedStep:
+    """MDFP Step 9: ``x_{k+1} = x_k + lambda d_k`` with one fixed ``lambda`` (no line search).
+
+    ``project=True`` projects ``x_{k+1}`` onto the box; with ``project=False`` (the faithful
+    reproduction, where the paper has no bounds) a step that leaves the box ends the run,
+    because the evaluator never evaluates outside it. A projected step that does not move
+    (the direction points out of the box at a bound) ends the run as stalled.
+    """
+
+    lam: float
+    project: bool = True
+
+    def __call__(self, ev: Evaluator, x: np.ndarray, f: float, g: np.ndarray, d: np.ndarray,
+                 free: np.ndarray | None) -> Trial | str:
+        y = x + self.lam * d
+        if self.project:
+            y = project(y, ev.lower, ev.upper)
+        elif not (np.all(y >= ev.lower) and np.all(y <= ev.upper)):
+            return "the step leaves the box (projection is off: faithful mode)"
+        p = y - x
+        if not p.any():
+            return "the projected step is zero (the direction points out of the box at a bound)"
+        fy, gy = ev.value_and_grad(y)
+        return y, fy, gy, p
+
+
+@dataclass(frozen=True)
+class WolfeLineSearch:
+    """Strong-Wolfe line search on the feasible segment of ``x + a d`` (Nocedal & Wright, Algs. 3.5-3.6).
+
+    Accepts ``a`` with ``f(x + a d) <= f + c1 a g^T d`` (sufficient decrease) and
+    ``|g(x + a d)^T d| <= c2 |g^T d|`` (curvature). The first trial is ``a = 1`` (the
+    quasi-Newton step), cut to ``a_max``, the largest step that stays in the box; the bracket
+    grows by doubling up to ``a_max`` and is zoomed by safeguarded cubic interpolation. At
+    ``a_max`` sufficient decrease alone is accepted (a bound stops the step). Each trial costs
+    one evaluation and one gradient call. If no trial decreases ``f`` the search fails.
+    """
+
+    c1: float = 1e-4
+    c2: float = 0.9
+    max_trials: int = 20
+
+    def __call__(self, ev: Evaluator, x: np.ndarray, f: float, g: np.ndarray, d: np.ndarray,
+                 free: np.ndarray | None) -> Trial | str:
+        slope0 = float(g @ d)
+        if not slope0 < 0.0:
+            return "the search direction is not a descent direction"
+        a_max = max_feasible_step(x, d, ev.lower, ev.upper)
+        if not a_max > 0.0:
+            return "no feasible step along the search direction"
+        search = _Search(ev, x, f, d, slope0, self.c1, self.c2, self.max_trials)
+        return search.run(min(1.0, a_max), a_max)
+
+
+class _Search:
+    """State of one line search: the trials evaluated and the best acceptable one."""
+
+    def __init__(self, ev: Evaluator, x: np.ndarray, f0: float, d: np.ndarray, slope0: float,
+                 c1: float, c2: float, max_trials: int):
+        self.ev, self.x, self.f0, self.d, self.slope0 = ev, x, f0, d, slope0
+        self.c1, self.c2, self.left = c1, c2, max_trials
+        self.best: Trial | None = None  # the lowest trial with sufficient decrease
+
+    def phi(self, a: float) -> tuple[float, float, Trial]:
+        """``f(x + a d)`` and its slope ``g^T d`` (the point is projected to remove rounding)."""
+        y = project(self.x + a * self.d, self.ev.lower, self.ev.upper)
+        fy, gy = self.ev.value_and_grad(y)
+        self.left -= 1
+        trial = (y, fy, gy, y - self.x)
+        if self.armijo(a, fy) and (self.best is None or fy < self.best[1]):
+            self.best = trial
+        return fy, float(gy @ self.d), trial
+
+    def armijo(self, a: float, fa: float) -> bool:
+        return fa <= self.f0 + self.c1 * a * self.slope0 and fa < self.f0
+
+    def curvature(self, slope: float) -> bool:
+        return abs(slope) <= -self.c2 * self.slope0
+
+    def fallback(self) -> Trial | str:
+        if self.best is not None:
+            return self.best
+        return "the line search found no decrease"
+
+    def run(self, a: float, a_max: float) -> Trial | str:
+        a_prev, f_prev, s_prev = 0.0, self.f0, self.slope0
+        first = True
+        while self.left > 0:
+            fa, sa, trial = self.phi(a)
+            if not self.armijo(a, fa) or (not first and fa >= f_prev):
+                return self.zoom(a_prev, f_prev, s_prev, a, fa, sa)
+            if self.curvature(sa):
+                return trial
+            if sa >= 0.0:
+                return self.zoom(a, fa, sa, a_prev, f_prev, s_prev)
+            if a >= a_max:
+                return trial  # a bound ends the step: sufficient decrease is all we can ask
+            a_prev, f_prev, s_prev, first = a, fa, sa, False
+            a = min(2.0 * a, a_max)
+        return self.fallback()
+
+    def zoom(self, a_lo: float, f_lo: float, s_lo: float, a_hi: float, f_hi: float, s_hi: float) -> Trial | str:
+        while self.left > 0:
+            width = abs(a_hi - a_lo)
+            if width <= 1e-14 * max(1.0, abs(a_lo)):
+                break
+            a = _cubic_minimiser(a_lo, f_lo, s_lo, a_hi, f_hi, s_hi)
+            inner = (min(a_lo, a_hi) + 0.1 * width, max(a_lo, a_hi) - 0.1 * width)
+            if a is None or not inner[0] <= a <= inner[1]:
+                a = 0.5 * (a_lo + a_hi)  # safeguard: bisect when interpolation is unreliable
+            fa, sa, trial = self.phi(a)
+            if not self.armijo(a, fa) or fa >= f_lo:
+                a_hi, f_hi, s_hi = a, fa, sa
+                continue
+            if self.curvature(sa):
+                return trial
+            if sa * (a_hi - a_lo) >= 0.0:
+                a_hi, f_hi, s_hi = a_lo, f_lo, s_lo
+            a_lo, f_lo, s_lo = a, fa, sa
+        return self.fallback()
+
+
+def _cubic_minimiser(a: float, fa: float, sa: float, b: float, fb: float, sb: float) -> float | None:
+    """Minimiser of the cubic matching values and slopes at ``a`` and ``b`` (N&W Eq. 3.59)."""
+    d1 = sa + sb - 3.0 * (fa - fb) / (a - b)
+    disc = d1 * d1 - sa * sb
+    if not disc >= 0.0 or not math.isfinite(disc):
+        return None
+    d2 = math.copysign(math.sqrt(disc), b - a)
+    denom = sb - sa + 2.0 * d2
+    if denom == 0.0:
+        return None
+    t = b - (b - a) * (sb + d2 - d1) / denom
+    return t if math.isfinite(t) else None
+
+
+def max_feasible_step(x: np.ndarray, d: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> float:
+    """The largest ``a >= 0`` with ``lower <= x + a d <= upper`` (``inf`` if unbounded)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        room = np.where(d > 0.0, (upper - x) / d, np.where(d < 0.0, (lower - x) / d, np.inf))
+    return float(np.min(room)) if room.size else math.inf
+
+
+# --------------------------------------------------------------------- the loop
+def free_variables(x: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Variables not held at a bound: at a lower bound with ``g > 0`` or at an upper bound with
+    ``g < 0`` the gradient points out of the box, and such a variable stays fixed this step."""
+    return ~(((x <= lower) & (g > 0.0)) | ((x >= upper) & (g < 0.0)))
+
+
+@dataclass(frozen=True)
+class QuasiNewton:
+    """Configuration of the shared loop.
+
+    Parameters
+    ----------
+    update : {"dfp", "bfgs"}
+        Inverse-Hessian update, :func:`dfp_from` (Eq. 13) or :func:`bfgs_from`.
+    step : FixedStep or WolfeLineSearch
+        The step rule.
+    gtol : float
+        ``epsilon``: stop when the gradient norm is below it (MDFP Steps 7-8, 15).
+    cap : int or None
+        Iteration cap (``None``: none; then the budget or the time limit must end the run).
+    curvature : bool
+        Skip the update when ``p^T q <= 0`` (the curvature condition, Eq. 14) or
+        ``q^T H q <= 0``; without it such an update is applied as written. In both modes a
+        non-finite search direction (from a non-finite ``H``) ends the run as ``"nonfinite"``.
+    active_set : bool
+        Fix the variables held at a bound (:func:`free_variables`), search the free ones with
+        the free block of ``H`` and measure convergence by the free part of the gradient
+        (the projected gradient). Off: the plain ``||g||`` of the paper.
+    scale_h0 : bool
+        Before the first update, scale ``H = I`` by ``p^T q / q^T q`` (Nocedal & Wright Eq. 6.20).
+    restart : bool
+        When the step rule fails with ``H != I``, reset ``H = I`` and try once more.
+    """
+
+    update: str
+    step: FixedStep | WolfeLineSearch
+    gtol: float
+    cap: int | None
+    curvature: bool = True
+    active_set: bool = False
+    scale_h0: bool = False
+    restart: bool = False
+
+    def run(self, ev: Evaluator, x0: np.ndarray) -> Outcome:
+        """Minimise from ``x0`` (inside the box); returns why the loop ended (``k`` steps in the message)."""
+        lower, upper = ev.lower, ev.upper
+        x = np.array(x0, dtype=float)
+        f, g = ev.value_and_grad(x)  # Step 4 (with f, so the best point is tracked)
+        n = x.size
+        H = np.eye(n)  # Step 2
+        identity, skipped, k = True, 0, 0
+        while True:
+            free = free_variables(x, g, lower, upper) if self.active_set else None
+            gnorm = math.sqrt(float(g @ g)) if free is None else float(np.linalg.norm(g[free]))
+            if gnorm < self.gtol:  # Steps 7-8 and 15
+                return Outcome("gtol", f"||g|| = {gnorm:.3g} < {self.gtol:g} after {k} steps{_skips(skipped)}")
+            if self.cap is not None and k >= self.cap:
+                return Outcome("max_iter", f"{k} steps, ||g|| = {gnorm:.3g}{_skips(skipped)}")
+            d = -(H @ g) if free is None else feasible_direction(H, g, x, lower, upper, free)  # Steps 6, 14
+            if not _finite(d):
+                return Outcome("nonfinite", f"the search direction is not finite after {k} steps "
+                                            "(H overflowed, or Step 13 divided by p^T q = 0)")
+            trial = self.step(ev, x, f, g, d, free)  # Step 9 (and 10)
+            if isinstance(trial, str):
+                if self.restart and not identity:
+                    H, identity = np.eye(n), True
+                    continue
+                return Outcome("stalled", f"{trial} after {k} steps, ||g|| = {gnorm:.3g}")
+            y, fy, gy, p = trial  # p: Step 12
+            q = gy - g  # Step 11
+            if free is not None:
+                q = np.where(free, q, 0.0)  # curvature information of the free variables only
+            H, used = self._updated(H, p, q, identity)  # Step 13
+            identity = identity and not used
+            skipped += not used
+            x, f, g = y, fy, gy
+            k += 1  # Step 16
+            ev.iteration()
+
+    def _updated(self, H: np.ndarray, p: np.ndarray, q: np.ndarray, identity: bool) -> tuple[np.ndarray, bool]:
+        """``H_{k+1}`` and whether the update was applied (the safeguards may skip it)."""
+        update = UPDATES[self.update]
+        pq = p @ q
+        if self.curvature:
+            if not pq > 0.0:  # Eq. 14 fails: the update would lose positive definiteness
+                return H, False
+            H0 = H * (pq / (q @ q)) if self.scale_h0 and identity else H
+            Hq = H0 @ q
+            qHq = q @ Hq
+            if not qHq > 0.0:  # only rounding can cause this with H positive definite
+                return H, False
+            # (a non-finite H, which only overflow could give, makes d non-finite: the run then ends)
+            return update(H0, p, Hq, pq, qHq), True
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            if self.scale_h0 and identity:
+                H = H * (pq / (q @ q))
+            Hq = H @ q
+            return update(H, p, Hq, pq, q @ Hq), True
+
+
+def direction(H: np.ndarray, g: np.ndarray, free: np.ndarray | None) -> np.ndarray:
+    """``d = -H g`` (Steps 6 and 14, Eq. 15); with an active set, ``d_F = -H_FF g_F`` and ``d_A = 0``."""
+    if free is None or free.all():
+        return -(H @ g)
+    d = np.zeros_like(g)
+    d[free] = -(H[np.ix_(free, free)] @ g[free])
+    return d
+
+
+def feasible_direction(H: np.ndarray, g: np.ndarray, x: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+                       free: np.ndarray) -> np.ndarray:
+    """:func:`direction` on the free variables, also fixing any free variable at a bound that
+    ``d`` would push out of the box (so the feasible step is positive). ``-H_FF g_F`` stays a
+    descent direction for every free set because a principal block of a positive definite
+    ``H`` is positive definite."""
+    free = free.copy()
+    while True:
+        d = direction(H, g, free)
+        blocked = free & (((x <= lower) & (d < 0.0)) | ((x >= upper) & (d > 0.0)))
+        if not blocked.any():
+            return d
+        free &= ~blocked
+
+
+def _finite(a: np.ndarray) -> bool:
+    """Whether every entry is finite (the sum is a fast test; only a non-finite sum is checked in full)."""
+    return math.isfinite(float(a.sum())) or bool(np.isfinite(a).all())
+
+
+def _skips(skipped: int) -> str:
+    return f" ({skipped} updates skipped by the curvature safeguard)" if skipped else ""
+
+
+def start_point(ev: Evaluator, start: Start) -> np.ndarray:
+    """Where a local method starts: the best start point, or without one the box centre.
+
+    The centre is ``(l + u) / 2`` where both bounds are finite; along a variable with an
+    infinite bound it is the point of ``[l, u]`` nearest to 0. (A deterministic choice, so a
+    local method without a start point does not depend on the seed.)
+    """
+    x = start.best()
+    if x is not None:
+        return x
+    lower, upper = ev.lower, ev.upper
+    finite = np.isfinite(lower) & np.isfinite(upper)
+    centre = np.where(finite, 0.5 * (np.where(finite, lower, 0.0) + np.where(finite, upper, 0.0)), 0.0)
+    return project(centre, lower, upper)
+
+
+def require_cap(name: str, cap: int | None, ev: Evaluator) -> None:
+    """A loop with no iteration cap needs a budget or a time limit to end."""
+    if cap is None and math.isinf(ev.remaining) and ev.max_time is None:
+        raise ParameterError(f"{name} with max_iter=None never stops by itself: give max_evals, max_time or max_iter")
+
+
+# --------------------------------------------------------------------- DFP and BFGS
+@dataclass(frozen=True)
+class LineSearchParams(Params):
+    """Parameters of the standard quasi-Newton methods (DFP, BFGS) with a Wolfe line search."""
+
+    gtol: float = param(1e-6, "epsilon: stop when the projected gradient norm is below it", low=0, low_open=True)
+    max_iter: int | None = param(1000, "iteration cap; None: none (then a budget or time limit is needed)", low=1)
+    c1: float = param(1e-4, "c1: sufficient-decrease constant of the Wolfe conditions", low=0, high=1,
+                      low_open=True, high_open=True)
+    c2: float = param(0.9, "c2: curvature constant of the strong Wolfe conditions (c1 < c2 < 1)", low=0, high=1,
+                      low_open=True, high_open=True)
+    max_ls: int = param(20, "trial points per line search (each costs one f and one gradient)", low=1)
+    scale_h0: bool = param(True, "scale H = I by p^T q / q^T q before the first update (N&W Eq. 6.20)")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not self.c1 < self.c2:
+            raise ParameterError(f"{type(self).__qualname__}: need c1 < c2, got c1 = {self.c1!r}, c2 = {self.c2!r}")
+
+
+def run_line_search_method(name: str, update: str, params: LineSearchParams, evaluator: Evaluator,
+                           start: Start, stopping: Stopping) -> Outcome:
+    """DFP or BFGS: the shared loop with a Wolfe line search, the active set, the curvature
+    safeguard and a restart from ``H = I`` when a line search fails."""
+    cap = stopping.iteration_cap(params.max_iter)
+    require_cap(name, cap, evaluator)
+    loop = QuasiNewton(
+        update=update,
+        step=WolfeLineSearch(params.c1, params.c2, params.max_ls),
+        gtol=stopping.gradient_tolerance(params.gtol),
+        cap=cap,
+        curvature=True,
+        active_set=True,
+        scale_h0=params.scale_h0,
+        restart=True,
+    )
+    return loop.run(evaluator, start_point(evaluator, start))
