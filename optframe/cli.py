@@ -22,6 +22,9 @@ from .errors import OptframeError
 from .registry import Alias, algorithms, factory_parameters, problems
 
 COMMAND_GROUP = "optframe.commands"
+#: Extra kinds for ``optframe list KIND``: entry point name -> function returning rows (dicts
+#: with at least "name"; "summary" and "parameters" are shown when present).
+LISTING_GROUP = "optframe.listings"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -40,6 +43,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("optframe: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # output piped into `head` and the like
+        sys.stdout = open(os.devnull, "w")
+        return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -58,9 +64,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 # ------------------------------------------------------------------------- list
+def _listings() -> dict[str, Any]:
+    kinds: dict[str, Any] = {"algorithms": describe_algorithms, "problems": describe_problems}
+    for ep in entry_points(group=LISTING_GROUP):
+        kinds.setdefault(ep.name, ep)
+    return kinds
+
+
 def _add_list(sub: Any) -> None:
-    p = sub.add_parser("list", help="list registered algorithms or problems with their parameters")
-    p.add_argument("what", choices=["algorithms", "problems"])
+    kinds = _listings()
+    p = sub.add_parser("list", help=f"list registered {', '.join(kinds)} with their parameters")
+    p.add_argument("what", choices=list(kinds))
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
     p.set_defaults(func=_cmd_list)
 
@@ -87,7 +101,8 @@ def describe_problems() -> list[dict[str, Any]]:
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
-    rows = describe_algorithms() if args.what == "algorithms" else describe_problems()
+    source = _listings()[args.what]
+    rows = (source.load() if hasattr(source, "load") else source)()
     if args.json:
         print(json.dumps(rows, indent=1, default=repr))
         return 0
@@ -95,10 +110,14 @@ def _cmd_list(args: argparse.Namespace) -> int:
         head = f"{row['name']}"
         if row.get("kind"):
             head += f"  [{row['kind']}]"
-        print(f"{head}  {row['summary']}")
+        summary = row.get("summary") or row.get("title", "")
+        print(f"{head}  {summary}")
+        extras = {k: v for k, v in row.items() if k not in ("name", "kind", "summary", "title", "parameters", "spec")}
+        for key, value in extras.items():
+            print(f"    {key}: {value}")
         if row.get("spec"):
             print(f"    = {row['spec']}")
-        for prm in row["parameters"]:
+        for prm in row.get("parameters", []):
             typ = f": {prm['type']}" if "type" in prm else ""
             doc = f"  {prm['doc']}" if prm.get("doc") else ""
             print(f"    {prm['name']}{typ} = {prm['default']!r}{doc}")

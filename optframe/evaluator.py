@@ -177,7 +177,7 @@ class Evaluator:
             raise ShapeError(f"{self.problem.name}: point has shape {x.shape}, expected ({self.n},)")
         self._before(1)
         self._check_point(x)
-        f = float(self._user(self._f, x[None, :], x)[0])
+        f = float(self._user(self._f, x[None, :])[0])
         self.nfev += 1
         if f != f or f == -math.inf:
             f = self._nonfinite_value(x, f)
@@ -202,7 +202,7 @@ class Evaluator:
         if cut:
             X = X[: int(allowed)]
         self._check_batch(X)
-        values = np.asarray(self._user(self._f, X, X[0]), dtype=float)
+        values = np.asarray(self._user(self._f, X), dtype=float)
         if values.shape != (X.shape[0],):
             raise ShapeError(f"{self.problem.name}: _evaluate returned shape {values.shape}, expected ({X.shape[0]},)")
         first = self.nfev
@@ -219,7 +219,7 @@ class Evaluator:
             return self._fd_gradient(x)
         self._before(0)
         self._check_point(x)
-        g = np.asarray(self._user(self._g, x[None, :], x), dtype=float).reshape(self.n)
+        g = np.asarray(self._user(self._g, x[None, :]), dtype=float).reshape(self.n)
         self.njev += 1
         self._check_gradient(x, g)
         return g
@@ -233,7 +233,7 @@ class Evaluator:
             return f, self._fd_gradient(x)
         self._before(1)
         self._check_point(x)
-        f, g = self._user(self._fg, x[None, :], x)
+        f, g = self._user(self._fg, x[None, :])
         f, g = float(np.asarray(f).reshape(-1)[0]), np.asarray(g, dtype=float).reshape(self.n)
         self.nfev += 1
         self.njev += 1
@@ -247,6 +247,32 @@ class Evaluator:
     def begin_scope(self) -> None:
         """Start tracking a separate best point (``scope_x``, ``scope_f``) from now on."""
         self.scope_x, self.scope_f = None, math.inf
+
+    def residuals(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Residuals ``r (m,)`` and their Jacobian ``J (m, n)`` at one point, for least-squares
+        stages: counted as one evaluation and one gradient call. The best-point record uses
+        the problem's own value ``f(x)``, so it agrees with every other stage of a chain."""
+        x = self._point(x)
+        if not self.problem.has_residuals:
+            raise TypeError(f"{self.problem.name} has no residuals; a least-squares stage cannot run on it")
+        self._before(1)
+        self._check_point(x)
+        X = x[None, :]
+        r = np.asarray(self._user(self.problem._residuals, X), dtype=float)[0]
+        J = np.asarray(self._user(self.problem._residual_jacobian, X), dtype=float)[0]
+        f = float(self._user(self._f, X)[0])
+        if J.shape != (r.size, self.n):
+            raise ShapeError(f"{self.problem.name}: residual Jacobian has shape {J.shape}, expected ({r.size}, {self.n})")
+        self.nfev += 1
+        self.njev += 1
+        if f != f or f == -math.inf:
+            f = self._nonfinite_value(x, f)
+        if f < self.scope_f:
+            self._improve(x, f, self.nfev)
+        if not math.isfinite(r.sum() + J.sum()) and not (np.isfinite(r).all() and np.isfinite(J).all()):
+            raise NonFiniteStop(f"{self.problem.name}: residuals or their Jacobian are not finite at x = {format_point(x)}",
+                                x.copy(), r)
+        return r, J
 
     def iteration(self, x: np.ndarray | None = None, fun: float | None = None) -> None:
         """Mark the end of one iteration of the running algorithm (drives ``nit`` and the callback)."""
@@ -304,16 +330,14 @@ class Evaluator:
             + (f" (stage {self.stage!r})" if self.stage else "")
         )
 
-    def _user(self, func: Callable[..., Any], X: np.ndarray, x_for_message: np.ndarray) -> Any:
+    def _user(self, func: Callable[..., Any], X: np.ndarray) -> Any:
         try:
             return func(X)
         except (OptframeError, StopRun):
             raise
         except Exception as exc:
-            where = f"x = {format_point(x_for_message)}" + (f" (in a batch of {X.shape[0]})" if X.shape[0] > 1 else "")
-            raise ObjectiveError(
-                f"{self.problem.name}: objective raised {type(exc).__name__}: {exc} at {where}", x_for_message
-            ) from exc
+            where = f"x = {format_point(X[0])}" + (f" (in a batch of {X.shape[0]})" if X.shape[0] > 1 else "")
+            raise ObjectiveError(f"{self.problem.name}: objective raised {type(exc).__name__}: {exc} at {where}", X[0]) from exc
 
     def _improve(self, x: np.ndarray, f: float, count: int) -> None:
         """A new best of the current scope, and perhaps of the whole run (scope_f >= best_f)."""

@@ -1,0 +1,127 @@
+"""``optframe ik``: solve a catalog robot's inverse kinematics from the command line.
+
+    optframe ik ROBOT (--pose X Y Z [--rot R11 ... R33 | --quat W X Y Z] | --from-joints T1 ... Tn)
+                [--all] [--method SPEC] [--release-limits] [--seed N] [--plot FILE.png]
+
+Joint values are in degrees (``--radians`` to give them in radians; prismatic joints in
+metres); ``--rot`` is the rotation matrix row by row (its columns are the paper's d_1, d_2, d_3).
+Solutions print in degrees with their position error (m) and orientation error (rad). The exit
+code is 0 on success, 1 when no solution was found, 2 on a usage error.
+``optframe ik --list`` lists the robots. :func:`register` adds the command to ``optframe``
+(entry point ``optframe.commands``); ``python -m optframe.problems.ik.cli`` runs it alone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from .catalog import get_robot, list_robots
+from .objective import TOL_POS, TOL_ROT
+from .solve import DEFAULT_METHOD, IKResult, solve_ik
+from .targets import make_target
+
+
+def register(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``ik`` command to an argparse ``subparsers`` (``func`` returns the exit code)."""
+    p = subparsers.add_parser("ik", help="inverse kinematics of a catalog robot",
+                              description="Solve the inverse kinematics of a catalog robot; "
+                                          "solutions print in degrees with their errors.")
+    add_arguments(p)
+    p.set_defaults(func=run)
+    return p
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("robot", nargs="?", help="catalog name (see --list)")
+    p.add_argument("--list", action="store_true", help="list the robots of the catalog and exit")
+    p.add_argument("--pose", type=float, nargs=3, metavar=("X", "Y", "Z"), help="target position (m)")
+    rot = p.add_mutually_exclusive_group()
+    rot.add_argument("--rot", type=float, nargs=9, metavar="R", help="target rotation R11 R12 ... R33 (row by row)")
+    rot.add_argument("--quat", type=float, nargs=4, metavar=("W", "X", "Y", "Z"),
+                     help="target rotation as a quaternion")
+    p.add_argument("--from-joints", type=float, nargs="+", metavar="T", help="target = FK of these joint values")
+    p.add_argument("--radians", action="store_true", help="--from-joints values are radians (default degrees)")
+    p.add_argument("--all", action="store_true", help="find all distinct solutions")
+    p.add_argument("--method", default=DEFAULT_METHOD,
+                   help=f"'{DEFAULT_METHOD}' (default) or an optframe spec, e.g. 'em>lm'")
+    p.add_argument("--release-limits", action="store_true", help="ignore revolute joint limits")
+    p.add_argument("--seed", type=int, default=None, help="random seed (default: fresh entropy)")
+    p.add_argument("--restarts", type=int, default=None, help="starts (auto) or chain runs (other methods)")
+    p.add_argument("--tol-pos", type=float, default=TOL_POS, help=f"position tolerance in m (default {TOL_POS:g})")
+    p.add_argument("--tol-rot", type=float, default=TOL_ROT, help=f"orientation tolerance in rad (default {TOL_ROT:g})")
+    p.add_argument("--orientation", choices=["frame", "paper"], default="frame",
+                   help="orientation term of the objective for non-default methods")
+    p.add_argument("--plot", metavar="FILE.png", help="draw the arm in each solution (matplotlib)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.list:
+        for row in list_robots():
+            print(f"{row['name']:10s} {row['dof']} dof {row['joints']:8s} {row['convention']:8s} {row['title']}")
+        return 0
+    if not args.robot:
+        raise ValueError("give a ROBOT (see --list)")
+    arm = get_robot(args.robot)
+    target = _target(args, arm)
+    result = solve_ik(arm, target, method=args.method, seed=args.seed, tol_pos=args.tol_pos, tol_rot=args.tol_rot,
+                      restarts=args.restarts, all_solutions=args.all, release_limits=args.release_limits,
+                      orientation=args.orientation)
+    print(json.dumps(result_to_dict(result), indent=1) if args.json else result)
+    if args.plot:
+        from .plot import plot_solutions
+
+        plot_solutions(arm, result, args.plot)
+        if not args.json:
+            print(f"plot written to {args.plot}")
+    return 0 if result.success else 1
+
+
+def _target(args: argparse.Namespace, arm: Any) -> Any:
+    if (args.pose is None) == (args.from_joints is None):
+        raise ValueError("give exactly one of --pose X Y Z or --from-joints T1 ... Tn")
+    if args.from_joints is not None:
+        if args.rot is not None or args.quat is not None:
+            raise ValueError("--rot and --quat go with --pose")
+        q = np.array(args.from_joints, dtype=float)
+        if q.size != arm.n:
+            raise ValueError(f"{arm.name} has {arm.n} joints; --from-joints got {q.size} values")
+        if not args.radians:
+            q = np.where(arm.revolute, np.radians(q), q)
+        return make_target(joints=q, arm=arm)
+    return make_target(position=args.pose, rotation=args.rot, quaternion=args.quat)
+
+
+def result_to_dict(result: IKResult) -> dict[str, Any]:
+    return {
+        "robot": result.arm, "success": result.success, "message": result.message, "method": result.method,
+        "time_s": result.time, "starts": result.starts,
+        "q_deg": None if result.q is None else result.q_deg.tolist(),
+        "position_error_m": result.position_error, "rotation_error_rad": result.rotation_error,
+        "inside_limits": result.inside_limits,
+        "solutions": [{"q_deg": s.q_deg.tolist(), "position_error_m": s.position_error,
+                       "rotation_error_rad": s.rotation_error, "inside_limits": s.inside_limits,
+                       "within_arm_limits": s.within_arm_limits} for s in result.solutions],
+    }
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m optframe.problems.ik.cli``: the ``ik`` command on its own."""
+    parser = argparse.ArgumentParser(prog="optframe ik", description="Inverse kinematics of a catalog robot.")
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return run(args)
+    except (ValueError, TypeError) as exc:
+        print(f"optframe ik: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

@@ -1,0 +1,389 @@
+"""``solve_ik``: solve an IK target with the default vectorised solver or any optframe method,
+report the true errors, and find all distinct solutions on request.
+
+Every result states the position error (m) and the orientation error (rad, the angle of
+``R_d^T R``) of its configuration, and whether it is inside the joint limits; success means
+both errors within tolerance and inside the limits. When no start converges (an unreachable
+target, or too few restarts) the result is a failure that carries the closest pose found.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import weakref
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from optframe.chain import as_chain
+from optframe.result import Stopping
+from optframe.seeding import SeedLike, make_rng
+
+from .arm import TWO_PI, Arm, wrap_angle
+from .batch_lm import BatchLM
+from .catalog import get_robot
+from .objective import TOL_POS, TOL_ROT, IKProblem
+from .targets import Target, as_target, rotation_angle
+
+#: The default method: the vectorised multi-start Levenberg-Marquardt of :mod:`.batch_lm`.
+DEFAULT_METHOD = "auto"
+#: Starts allowed to one solve by the default method (and chain runs for other methods: 20).
+DEFAULT_STARTS = 400
+DEFAULT_CHAIN_RESTARTS = 20
+#: Solutions closer than this (max |wrapped joint difference|, rad or m) are one solution.
+DEDUP_TOL = 1e-4
+#: Precision to which the default method drives each solution of an all-solutions search.
+POLISH_TOL = 1e-12
+
+
+@dataclass
+class IKSolution:
+    """One configuration with its true errors.
+
+    ``inside_limits``: inside the bounds of the solve (the joint limits, or the periodic box
+    when they were released); ``within_arm_limits``: inside the arm's physical limits, revolute
+    joints taken modulo 2 pi.
+    """
+
+    q: np.ndarray
+    position_error: float
+    rotation_error: float
+    inside_limits: bool
+    within_arm_limits: bool
+    success: bool
+
+    @property
+    def q_deg(self) -> np.ndarray:
+        return np.degrees(self.q)
+
+
+@dataclass
+class IKResult:
+    """The outcome of :func:`solve_ik`.
+
+    ``q`` and the errors are those of the solution (success) or of the closest pose found
+    (failure); ``best`` is that configuration as an :class:`IKSolution`. ``solutions`` lists
+    every distinct solution found (all of them with ``all_solutions=True``; otherwise the one
+    returned), best first.
+    """
+
+    success: bool
+    q: np.ndarray | None
+    position_error: float
+    rotation_error: float
+    inside_limits: bool
+    message: str
+    method: str
+    time: float
+    starts: int
+    iterations: int
+    evaluations: int
+    arm: str
+    target: Target
+    tol_pos: float
+    tol_rot: float
+    solutions: list[IKSolution] = field(default_factory=list)
+    best: IKSolution | None = None
+
+    @property
+    def q_deg(self) -> np.ndarray | None:
+        return None if self.q is None else np.degrees(self.q)
+
+    def __str__(self) -> str:
+        head = (f"{self.arm}: {'success' if self.success else 'FAILURE'} ({self.method}, {self.starts} starts, "
+                f"{self.time * 1e3:.3g} ms) - {self.message}")
+        rows = self.solutions or ([] if self.best is None else [self.best])
+        return "\n".join([head] + [format_solution(i + 1, s) for i, s in enumerate(rows)])
+
+
+def format_solution(number: int, s: IKSolution) -> str:
+    angles = " ".join(f"{v:10.4f}" for v in s.q_deg)
+    limits = "inside limits" if s.inside_limits else "OUTSIDE limits"
+    arm_limits = "" if s.within_arm_limits == s.inside_limits else (
+        ", within the arm's limits" if s.within_arm_limits else ", outside the arm's limits")
+    return (f"{number:3d}  [{angles}] deg  pos err {s.position_error:.2e} m  rot err {s.rotation_error:.2e} rad  "
+            f"{limits}{arm_limits}")
+
+
+class IKSolver:
+    """Repeated solves for one arm with the default method (arrays preallocated once).
+
+    Not thread-safe (the preallocated arrays are shared by its solves): use one per thread.
+    :func:`solve_ik` keeps one per arm and option set.
+
+    Parameters
+    ----------
+    arm : Arm or str
+    release_limits : bool
+        Revolute joints free (wrapped to ``[-pi, pi)``); prismatic joints keep their limits.
+    tol_pos, tol_rot : float
+        Success tolerances (m, rad).
+    restarts : int
+        Starts allowed to one solve.
+    batch, screen, max_iter, w_rot
+        Options of :class:`~optframe.problems.ik.batch_lm.BatchLM` (``w_rot`` in m^2 per rad^2,
+        tuned on the PUMA 560 and fine for the whole catalog).
+    all_batch : int
+        Batch size of an all-solutions search (no screening: diverse starts find more basins).
+    """
+
+    def __init__(self, arm: Arm | str, *, release_limits: bool = False, tol_pos: float = TOL_POS,
+                 tol_rot: float = TOL_ROT, restarts: int = DEFAULT_STARTS, batch: int = 8, screen: int = 64,
+                 max_iter: int = 20, w_rot: float = 0.2, all_batch: int = 32):
+        self.arm = get_robot(arm)
+        self.release_limits = bool(release_limits)
+        self.tol_pos, self.tol_rot = float(tol_pos), float(tol_rot)
+        self.restarts = int(restarts)
+        self.all_batch = int(all_batch)
+        self.engine = BatchLM(self.arm, batch=batch, screen=screen, max_iter=max_iter, w_rot=w_rot,
+                              release_limits=release_limits)
+        self._all_engine: BatchLM | None = None
+        self.lower, self.upper = self.engine.lower, self.engine.upper
+        # Some revolute joint spans more than a turn (or wraps): results get canonical angles.
+        self._wide = bool(np.any(self.arm.revolute & ~(self.upper - self.lower < TWO_PI)))
+
+    def solve(self, target: Any, *, seed: SeedLike = None, all_solutions: bool = False, x0: Any = None,
+              max_time: float | None = None) -> IKResult:
+        """Solve one target (see :func:`solve_ik`)."""
+        t0 = time.perf_counter()
+        target = as_target(target, self.arm)
+        rng = make_rng(seed)
+        if all_solutions:
+            return self._solve_all(target, rng, x0, max_time, t0)
+        out = self.engine.solve(target.T, rng, tol_pos=self.tol_pos, tol_rot=self.tol_rot, max_starts=self.restarts,
+                                x0=None if x0 is None else np.asarray(x0, dtype=float), max_time=max_time)
+        if out.solutions:
+            return self._solved(target, out, t0)
+        return self._result(target, [], out.best_q, out, t0, "auto")
+
+    def _solved(self, target: Target, out: Any, t0: float) -> IKResult:
+        """The result of a converged single solve, from the engine's own errors of the
+        configuration (its FK is the one the tests check against composed DH matrices)."""
+        q = out.solutions[0]
+        if self._wide:
+            q = canonical(self.arm, q[None, :], self.lower, self.upper)[0]
+        pos, rot = out.errors[0]
+        inside = bool(np.all((q >= self.lower) & (q <= self.upper)))
+        physical = bool(within_arm_limits(self.arm, q)[0]) if self.release_limits else inside
+        sol = IKSolution(q, pos, rot, inside, physical, pos <= self.tol_pos and rot <= self.tol_rot and inside)
+        return IKResult(
+            success=sol.success, q=q, position_error=pos, rotation_error=rot, inside_limits=inside,
+            message="solved" if sol.success else "converged outside the limits", method="auto",
+            time=time.perf_counter() - t0, starts=out.starts, iterations=out.iterations, evaluations=out.evaluations,
+            arm=self.arm.name, target=target, tol_pos=self.tol_pos, tol_rot=self.tol_rot,
+            solutions=[sol] if sol.success else [], best=sol,
+        )
+
+    def _solve_all(self, target: Target, rng: np.random.Generator, x0: Any, max_time: float | None,
+                   t0: float) -> IKResult:
+        if self._all_engine is None:
+            e = self.engine
+            self._all_engine = BatchLM(self.arm, batch=self.all_batch, screen=0, max_iter=e.max_iter,
+                                       w_rot=e.w_rot, release_limits=self.release_limits)
+        found: list[np.ndarray] = []
+        limit = self.arm.max_solutions
+
+        def record(q: np.ndarray) -> bool:
+            if not any(same_solution(self.arm, q, other) for other in found):
+                found.append(q.copy())
+            return limit is not None and len(found) >= limit
+
+        out = self._all_engine.solve(target.T, rng, tol_pos=self.tol_pos, tol_rot=self.tol_rot,
+                                     max_starts=self.restarts, all_solutions=True, polish_pos=POLISH_TOL,
+                                     polish_rot=POLISH_TOL, x0=None if x0 is None else np.asarray(x0, dtype=float),
+                                     max_time=max_time, on_solution=record)
+        best = found[0] if found else out.best_q
+        return self._result(target, found, best, out, t0, "auto")
+
+    def _result(self, target: Target, solutions: list[np.ndarray], q: np.ndarray | None, out: Any, t0: float,
+                method: str) -> IKResult:
+        sols = self.describe(target, solutions)
+        sols.sort(key=lambda s: (not s.success, s.position_error + s.rotation_error))
+        if sols:
+            main = sols[0]
+        elif q is not None:
+            main = self.describe(target, [q])[0]
+        else:
+            main = None
+        success = bool(main is not None and main.success)
+        if success:
+            message = f"{len(sols)} distinct solution(s)" if len(sols) > 1 else "solved"
+        elif main is None:
+            message = "no configuration evaluated"
+        else:
+            message = (f"no configuration within {self.tol_pos:g} m / {self.tol_rot:g} rad found in {out.starts} starts"
+                       f"{' (time limit)' if getattr(out, 'timed_out', False) else ''}; closest pose: position error "
+                       f"{main.position_error:.3g} m, angle {main.rotation_error:.3g} rad")
+        return IKResult(
+            success=success, q=None if main is None else main.q,
+            position_error=math.nan if main is None else main.position_error,
+            rotation_error=math.nan if main is None else main.rotation_error,
+            inside_limits=bool(main is not None and main.inside_limits), message=message, method=method,
+            time=time.perf_counter() - t0, starts=out.starts, iterations=out.iterations, evaluations=out.evaluations,
+            arm=self.arm.name, target=target, tol_pos=self.tol_pos, tol_rot=self.tol_rot,
+            solutions=[s for s in sols if s.success], best=main,
+        )
+
+    def describe(self, target: Target, Q: list[np.ndarray]) -> list[IKSolution]:
+        """True errors of configurations (an independent forward-kinematics pass)."""
+        if not Q:
+            return []
+        X = canonical(self.arm, np.array(Q, dtype=float), self.lower, self.upper)
+        T = self.arm.fk(X)
+        pos = np.linalg.norm(T[:, :3, 3] - target.T[:3, 3], axis=1)
+        rot = rotation_angle(target.T[:3, :3], T[:, :3, :3])
+        inside = np.all((X >= self.lower) & (X <= self.upper), axis=1)
+        physical = within_arm_limits(self.arm, X)
+        return [IKSolution(X[i], float(pos[i]), float(rot[i]), bool(inside[i]), bool(physical[i]),
+                           bool(pos[i] <= self.tol_pos and rot[i] <= self.tol_rot and inside[i]))
+                for i in range(len(X))]
+
+
+def canonical(arm: Arm, X: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Each revolute angle replaced by its representative in ``[-pi, pi)`` when that is inside
+    ``[lower, upper]`` (e.g. -320 deg becomes 40 deg on a +-360 deg joint)."""
+    W = arm.wrap(X)
+    keep = arm.revolute & (W >= lower) & (W <= upper)
+    return np.where(keep, W, X)
+
+
+def same_solution(arm: Arm, a: np.ndarray, b: np.ndarray, tol: float = DEDUP_TOL) -> bool:
+    """Whether two configurations are one solution (revolute differences wrapped)."""
+    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
+    d[arm.revolute] = wrap_angle(d[arm.revolute])
+    return bool(np.max(np.abs(d)) <= tol)
+
+
+def within_arm_limits(arm: Arm, X: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+    """Inside the arm's limits (``tol`` of slack), a revolute joint counting as inside if some
+    ``q + 2 pi k`` is."""
+    X = np.atleast_2d(X)
+    lo, hi = arm.lower, arm.upper
+    direct = (X >= lo - tol) & (X <= hi + tol)
+    shifted = lo + np.mod(X - lo + tol, TWO_PI) - tol  # the smallest representative >= lo - tol
+    modular = np.where(np.isfinite(lo), shifted <= hi + tol, True)
+    return np.all(direct | (arm.revolute & modular), axis=1)
+
+
+_solvers: weakref.WeakKeyDictionary[Arm, dict[tuple, IKSolver]] = weakref.WeakKeyDictionary()
+
+
+def _solver(arm: Arm, **options: Any) -> IKSolver:
+    """A cached :class:`IKSolver` for ``arm`` and these options (saves the setup per call)."""
+    per_arm = _solvers.setdefault(arm, {})
+    key = tuple(sorted(options.items()))
+    if key not in per_arm:
+        per_arm[key] = IKSolver(arm, **options)
+    return per_arm[key]
+
+
+def solve_ik(
+    arm: Arm | str,
+    target: Any,
+    method: str = DEFAULT_METHOD,
+    seed: SeedLike = None,
+    tol_pos: float = TOL_POS,
+    tol_rot: float = TOL_ROT,
+    restarts: int | None = None,
+    *,
+    all_solutions: bool = False,
+    release_limits: bool = False,
+    x0: Any = None,
+    max_time: float | None = None,
+    max_evals: int = 20_000,
+    orientation: str = "frame",
+    position: str = "squared",
+    w_rot: float = 1.0,
+) -> IKResult:
+    """Solve the inverse kinematics of ``arm`` for ``target``.
+
+    Parameters
+    ----------
+    arm : Arm or str
+        An arm or a catalog name (``"puma560"``, ``"ur5"``, ...).
+    target : Target, (4, 4) array_like, (position, rotation) or dict for ``make_target``
+    method : str
+        ``"auto"`` (default): the vectorised multi-start Levenberg-Marquardt of
+        :mod:`~optframe.problems.ik.batch_lm`. Any other value is an optframe spec (``"lm"``,
+        ``"em>lm"``, ``"em-mdfp-ik"``, ``"ccd"``, ...) run on an
+        :class:`~optframe.problems.ik.objective.IKProblem` through the evaluator, restarted from
+        new random points (local first stage) or new seeds (global first stage).
+    seed : int, SeedSequence or Generator, optional
+    tol_pos, tol_rot : float
+        Success tolerances: position error (m) and orientation angle (rad).
+    restarts : int, optional
+        Starts (``"auto"``; default 400) or chain runs (other methods; default 20).
+    all_solutions : bool
+        Keep going after the first solution and return every distinct one (distinct after
+        wrapping revolute angles), each with its errors.
+    release_limits : bool
+        Ignore the revolute joint limits (angles wrapped to ``[-pi, pi)``).
+    x0 : array_like, optional
+        A first start.
+    max_time : float, optional
+        Wall-time limit (s).
+    max_evals : int
+        Evaluation budget of one chain run (other methods).
+    orientation, position, w_rot
+        The objective of other methods (see :class:`IKProblem`); default the well-conditioned
+        ``"frame"`` orientation term, ``orientation="paper"`` for the paper's Eq. 2.
+    """
+    arm = get_robot(arm)
+    if method == DEFAULT_METHOD:
+        solver = _solver(arm, release_limits=release_limits, tol_pos=tol_pos, tol_rot=tol_rot,
+                         restarts=DEFAULT_STARTS if restarts is None else int(restarts))
+        return solver.solve(target, seed=seed, all_solutions=all_solutions, x0=x0, max_time=max_time)
+    return _solve_with_chain(arm, target, method, seed, tol_pos, tol_rot,
+                             DEFAULT_CHAIN_RESTARTS if restarts is None else int(restarts), all_solutions,
+                             release_limits, x0, max_time, max_evals, orientation, position, w_rot)
+
+
+def _solve_with_chain(arm: Arm, target: Any, method: str, seed: SeedLike, tol_pos: float, tol_rot: float,
+                      restarts: int, all_solutions: bool, release_limits: bool, x0: Any, max_time: float | None,
+                      max_evals: int, orientation: str, position: str, w_rot: float) -> IKResult:
+    """Run an optframe chain on the IK problem, restarting until success (or ``restarts`` runs)."""
+    t0 = time.perf_counter()
+    problem = IKProblem(arm, target, position=position, orientation=orientation, w_rot=w_rot,
+                        release_limits=release_limits, tol_pos=tol_pos, tol_rot=tol_rot)
+    chain = as_chain(method)
+    local_first = chain.stages[0].role == "local"
+    rng = make_rng(seed)
+    solver = IKSolver(arm, release_limits=release_limits, tol_pos=tol_pos, tol_rot=tol_rot)
+    lo, span = solver.engine.sample_box
+    found: list[np.ndarray] = []
+    closest, closest_key = None, math.inf
+    stats = _ChainStats()
+    deadline = math.inf if max_time is None else t0 + max_time
+    for run in range(restarts):
+        start = np.asarray(x0, dtype=float) if (run == 0 and x0 is not None) else (
+            lo + rng.random(arm.n) * span if local_first else None)
+        left = None if max_time is None else max(deadline - time.perf_counter(), 1e-3)
+        res = chain.run(problem, x0=start, seed=rng, stopping=Stopping(max_evals=max_evals, max_time=left))
+        stats.add(res)
+        err = problem.errors(res.x) if np.all(np.isfinite(res.x)) else None
+        if err is not None and err.ok(tol_pos, tol_rot):
+            if not any(same_solution(arm, res.x, other) for other in found):
+                found.append(res.x.copy())
+            if not all_solutions:
+                break
+        elif err is not None and err.position + err.rotation < closest_key:
+            closest, closest_key = res.x.copy(), err.position + err.rotation
+        if time.perf_counter() > deadline:
+            stats.timed_out = True
+            break
+    return solver._result(problem.target, found, found[0] if found else closest, stats, t0, chain.spec)
+
+
+@dataclass
+class _ChainStats:
+    starts: int = 0
+    iterations: int = 0
+    evaluations: int = 0
+    timed_out: bool = False
+
+    def add(self, res: Any) -> None:
+        self.starts += 1
+        self.iterations += res.nit
+        self.evaluations += res.nfev

@@ -1,0 +1,190 @@
+"""Arms and kinematics: every routine against an independent path, for every catalog robot."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from optframe.problems.ik import Arm, Joint, get_robot, list_robots, robot_names
+from optframe.problems.ik.arm import wrap_angle
+
+ROBOTS = robot_names()
+H = 1e-6
+
+
+def rot(axis: str, t: float) -> np.ndarray:
+    c, s = math.cos(t), math.sin(t)
+    R = {"x": [[1, 0, 0], [0, c, -s], [0, s, c]], "z": [[c, -s, 0], [s, c, 0], [0, 0, 1]]}[axis]
+    T = np.eye(4)
+    T[:3, :3] = R
+    return T
+
+
+def trans(axis: str, d: float) -> np.ndarray:
+    T = np.eye(4)
+    T["xyz".index(axis), 3] = d
+    return T
+
+
+def fk_by_hand(arm: Arm, q: np.ndarray) -> np.ndarray:
+    """Compose the elementary DH matrices one by one (no shared code with Arm)."""
+    T = np.array(arm.base)
+    for j, qi in zip(arm.joints, q):
+        theta = j.theta + (qi if j.revolute else 0.0)
+        d = j.d + (0.0 if j.revolute else qi)
+        if arm.convention == "standard":
+            A = rot("z", theta) @ trans("z", d) @ trans("x", j.a) @ rot("x", j.alpha)
+        else:
+            A = rot("x", j.alpha) @ trans("x", j.a) @ rot("z", theta) @ trans("z", d)
+        T = T @ A
+    return T @ arm.tool
+
+
+def configurations(arm: Arm, k: int, seed: int = 0) -> np.ndarray:
+    return arm.random_configurations(np.random.default_rng(seed), k)
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_fk_matches_hand_composed_dh(name):
+    arm = get_robot(name)
+    Q = configurations(arm, 100)
+    T = arm.fk(Q)
+    assert T.shape == (100, 4, 4)
+    expected = np.array([fk_by_hand(arm, q) for q in Q])
+    np.testing.assert_allclose(T, expected, atol=1e-12)
+    np.testing.assert_allclose(arm.fk(Q[3]), expected[3], atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_jacobian_matches_numerical_fk(name):
+    arm = get_robot(name)
+    Q = configurations(arm, 100, seed=1)
+    T, J = arm.fk_jacobian(Q)
+    assert J.shape == (100, 6, arm.n)
+    num = np.empty_like(J)
+    for i in range(arm.n):
+        dq = np.zeros(arm.n)
+        dq[i] = H
+        Tp, Tm = arm.fk(Q + dq), arm.fk(Q - dq)
+        num[:, :3, i] = (Tp[:, :3, 3] - Tm[:, :3, 3]) / (2 * H)
+        W = (Tp[:, :3, :3] - Tm[:, :3, :3]) / (2 * H) @ np.swapaxes(T[:, :3, :3], 1, 2)  # skew(omega)
+        num[:, 3:, i] = np.stack([W[:, 2, 1], W[:, 0, 2], W[:, 1, 0]], axis=1)
+    np.testing.assert_allclose(J, num, atol=1e-8)
+    np.testing.assert_allclose(arm.jacobian(Q[0]), J[0], atol=1e-14)
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_frames_end_in_the_tool_pose(name):
+    arm = get_robot(name)
+    Q = configurations(arm, 5, seed=2)
+    F = arm.frames(Q)
+    assert F.shape == (5, arm.n + 2, 4, 4)
+    np.testing.assert_allclose(F[:, -1], arm.fk(Q), atol=1e-14)
+    np.testing.assert_allclose(F[:, 0], np.broadcast_to(arm.base, (5, 4, 4)))
+
+
+def test_paper_3r_pose_of_section_2_5():
+    """Sec. 2.5: theta = (60, 70, 80) deg gives P_d and d_1, d_2, d_3 as printed (4 decimals)."""
+    T = get_robot("general3r").fk(np.radians([60, 70, 80]))
+    np.testing.assert_allclose(T[:3, 3], [0.0084, 2.2992, 1.2962], atol=5e-5)
+    printed = np.array([[-0.6863, -0.5636, 0.4598], [0.4415, -0.8251, -0.3525], [0.578, -0.0389, 0.815]]).T
+    np.testing.assert_allclose(T[:3, :3], printed, atol=5e-4)  # 0.578 and 0.815 have 3 decimals
+    np.testing.assert_allclose(T[:3, :3][:, :2], printed[:, :2], atol=5e-5)
+
+
+def test_paper_puma_pose_of_example_2():
+    """Sec. 3.2 Example 2: theta = (15, ..., 65) deg gives the printed pose; x = 0.7353 is
+    printed as 0.732 (the only entry off by more than the rounding)."""
+    T = get_robot("puma560").fk(np.radians([15, 25, 35, 45, 55, 65]))
+    assert round(T[0, 3], 4) == 0.7353
+    np.testing.assert_allclose(T[1:3, 3], [0.386, 0.682], atol=5e-4)
+    printed = np.array([[-0.727, 0.646, 0.233], [0.317, 0.014, 0.948], [0.610, 0.763, -0.215]]).T
+    np.testing.assert_allclose(T[:3, :3], printed, atol=5e-4)
+
+
+def test_puma_table_4_parameters_and_limits():
+    arm = get_robot("puma560")
+    assert [j.a for j in arm.joints] == [0.0, 0.432, 0.0, 0.0, 0.0, 0.0]
+    assert [j.d for j in arm.joints] == [0.6604, 0.2, -0.0505, 0.432, 0.0, 0.0565]
+    np.testing.assert_allclose(np.degrees([j.alpha for j in arm.joints]), [-90, 0, 90, -90, 90, 0])
+    np.testing.assert_allclose(np.degrees(arm.lower), [-160, -225, -45, -110, -100, -266])
+    np.testing.assert_allclose(np.degrees(arm.upper), [160, 45, 225, 170, 100, 266])
+    three_r = get_robot("general3r")
+    np.testing.assert_allclose(three_r.lower, -math.pi / 2)
+    np.testing.assert_allclose(three_r.upper, math.pi)
+
+
+def test_catalog_content():
+    rows = {r["name"]: r for r in list_robots()}
+    assert {"puma560", "general3r", "stanford", "ur5", "iiwa14", "panda"} <= set(rows)
+    assert rows["stanford"]["joints"] == "RRPRRR"
+    assert rows["iiwa14"]["dof"] == 7 and rows["panda"]["dof"] == 7
+    assert rows["panda"]["convention"] == "modified"
+    assert all(r["source"] for r in rows.values())
+    # Known zero poses: iiwa straight up (0.36 + 0.42 + 0.40 + 0.126), UR5 and Panda flange.
+    np.testing.assert_allclose(get_robot("iiwa14").fk(np.zeros(7))[:3, 3], [0, 0, 1.306], atol=1e-12)
+    np.testing.assert_allclose(get_robot("ur5").fk(np.zeros(6))[:3, 3], [-0.81725, -0.19145, -0.005491], atol=1e-12)
+    np.testing.assert_allclose(get_robot("panda").fk(np.zeros(7))[:3, 3], [0.088, 0, 0.926], atol=1e-12)
+
+
+def test_unknown_robot_suggests():
+    with pytest.raises(ValueError, match="puma560"):
+        get_robot("puma56")
+
+
+def test_prismatic_joint_moves_along_its_axis():
+    arm = get_robot("stanford")
+    q = configurations(arm, 1, seed=3)[0]
+    T0 = arm.fk(q)
+    q2 = q.copy()
+    q2[2] += 0.1
+    J = arm.jacobian(q)
+    np.testing.assert_allclose(arm.fk(q2)[:3, 3] - T0[:3, 3], 0.1 * J[:3, 2], atol=1e-12)
+    np.testing.assert_allclose(J[3:, 2], 0.0)
+    np.testing.assert_allclose(arm.fk(q2)[:3, :3], T0[:3, :3], atol=1e-14)
+
+
+def test_base_and_tool_transforms():
+    base = np.eye(4)
+    base[:3, 3] = [1, 2, 3]
+    base[:3, :3] = rot("z", 0.3)[:3, :3]
+    tool = trans("z", 0.2) @ rot("x", 0.4)
+    joints = [Joint(a=0.5, alpha=0.3, d=0.1), Joint(a=0.4, d=0.2, kind="prismatic", theta=0.2), Joint(alpha=-1.0)]
+    for convention in ("standard", "modified"):
+        arm = Arm(joints, convention=convention, base=base, tool=tool, name="test")
+        Q = configurations(arm, 20, seed=4)
+        np.testing.assert_allclose(arm.fk(Q), [fk_by_hand(arm, q) for q in Q], atol=1e-12)
+
+
+def test_bad_arms_and_shapes():
+    with pytest.raises(ValueError):
+        Arm([])
+    with pytest.raises(ValueError):
+        Joint(kind="spherical")
+    with pytest.raises(ValueError):
+        Joint(lower=1.0, upper=0.0)
+    with pytest.raises(ValueError):
+        Arm([Joint()], convention="craig")
+    with pytest.raises(ValueError):
+        Arm([Joint()], tool=np.diag([1.0, 1.0, -1.0, 1.0]))
+    arm = get_robot("puma560")
+    with pytest.raises(ValueError, match="shape"):
+        arm.fk(np.zeros(5))
+    assert not arm.lower.flags.writeable  # catalog arms are shared, so read-only
+
+
+def test_limits_wrap_and_sampling():
+    arm = get_robot("puma560")
+    assert arm.within_limits(np.zeros(6))
+    assert not arm.within_limits(np.radians([170, 0, 0, 0, 0, 0]))
+    np.testing.assert_allclose(wrap_angle([math.pi, -math.pi, 3 * math.pi / 2]), [-math.pi, -math.pi, -math.pi / 2])
+    lo, hi = get_robot("ur5").sample_box()  # +-360 deg joints: one turn suffices
+    np.testing.assert_allclose(hi - lo, 2 * math.pi)
+    free = arm.released()
+    assert np.isinf(free.lower).all()
+    lo, hi = free.sample_box()
+    np.testing.assert_allclose(lo, -math.pi)
+    Q = free.random_configurations(np.random.default_rng(0), 50)
+    assert np.all((Q >= -math.pi) & (Q <= math.pi))
