@@ -1,0 +1,168 @@
+"""``optframe study ...``: run, report, list and check studies.
+
+:func:`register` adds the ``study`` command to the ``optframe`` command line (entry point
+``optframe.commands``); ``python -m optframe.studies ...`` runs the same commands on their own.
+Each handler returns the exit code.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+from ..errors import OptframeError
+
+
+def register(subparsers: Any) -> argparse.ArgumentParser:
+    """Add ``study`` (with ``run``, ``report``, ``list`` and ``check``) to ``subparsers``."""
+    parser = subparsers.add_parser("study", help="run, report and list benchmarking studies (TOML study files)",
+                                   description="Benchmarking studies declared in TOML files.")
+    sub = parser.add_subparsers(dest="study_command", metavar="SUBCOMMAND")
+    _add_run(sub)
+    _add_report(sub)
+    _add_list(sub)
+    _add_check(sub)
+    parser.set_defaults(func=lambda args: _help(parser))
+    return parser
+
+
+def _help(parser: argparse.ArgumentParser) -> int:
+    parser.print_help()
+    return 2
+
+
+def _add_run(sub: Any) -> None:
+    p = sub.add_parser("run", help="run a study (resumes: stored runs are skipped)")
+    p.add_argument("file", help="study file (TOML)")
+    p.add_argument("--executor", choices=["serial", "process", "dask"], default="process",
+                   help="where runs execute (default: process)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: the number of cores)")
+    p.add_argument("--address", default=None, help="Dask scheduler address, e.g. tcp://10.0.0.5:8786 "
+                                                   "(default: a local cluster on 127.0.0.1)")
+    p.add_argument("--store", default=None, help="SQLite store (default: results/<study name>.sqlite)")
+    p.add_argument("--fresh", action="store_true", help="discard this study's stored runs and start over")
+    p.add_argument("--retry-failed", action="store_true", help="run the stored failed runs again")
+    bar = p.add_mutually_exclusive_group()
+    bar.add_argument("--progress", dest="progress", action="store_true", default=None,
+                     help="show the progress bar even when stderr is not a terminal")
+    bar.add_argument("--no-progress", dest="progress", action="store_false", help="hide the progress bar")
+    p.add_argument("--report", action="store_true", help="print the report (markdown) when done")
+    p.set_defaults(func=cmd_run)
+
+
+def _add_report(sub: Any) -> None:
+    p = sub.add_parser("report", help="tables and plots of a study's runs")
+    p.add_argument("source", metavar="STORE_OR_FILE", help="a store (.sqlite) or a study file (its default store)")
+    p.add_argument("--study", default=None, help="report only this study of the store")
+    p.add_argument("--store", default=None, help="store of the study file (default: results/<name>.sqlite)")
+    p.add_argument("--format", choices=["markdown", "csv", "latex", "parquet"], default="markdown",
+                   help="table format (default: markdown on stdout)")
+    p.add_argument("--output", "-o", default=None, help="write the table to this file (required for parquet)")
+    p.add_argument("--plots", default=None, metavar="DIR", help="write PNG plots to DIR")
+    p.add_argument("--targets", type=float, nargs="+", default=None,
+                   help="success tolerances on |f - f*| (default: the study's targets)")
+    p.set_defaults(func=cmd_report)
+
+
+def _add_list(sub: Any) -> None:
+    p = sub.add_parser("list", help="the studies in a store with their run counts")
+    p.add_argument("store", help="a store (.sqlite)")
+    p.add_argument("--runs", action="store_true", help="also list runs per (problem, algorithm)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=cmd_list)
+
+
+def _add_check(sub: Any) -> None:
+    p = sub.add_parser("check", help="validate a study file (builds every algorithm and problem) without running")
+    p.add_argument("file", help="study file (TOML)")
+    p.set_defaults(func=cmd_check)
+
+
+# ---------------------------------------------------------------------- handlers
+def cmd_run(args: argparse.Namespace) -> int:
+    from .reports import print_report, report
+    from .runner import run_study
+    from .study import load_study
+
+    study = load_study(args.file)
+    outcome = run_study(study, executor=args.executor, workers=args.workers, address=args.address,
+                        store=args.store, fresh=args.fresh, retry_failed=args.retry_failed, progress=args.progress)
+    print(outcome, file=sys.stderr)
+    if args.report:
+        print_report(report(outcome.store, study=study.name))
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from .reports import print_report, report, resolve
+
+    store, study = resolve(args.source, args.study, args.store)
+    rep = report(store, study=study, targets=args.targets, plots=args.plots)
+    print_report(rep, args.format, args.output)
+    if args.output:
+        print(f"wrote {args.output}", file=sys.stderr)
+    for path in rep.plots:
+        print(f"wrote {path}", file=sys.stderr)
+    return 0
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    from .store import Store
+
+    with Store(args.store, create=False) as db:
+        studies = db.studies()
+        counts = {s["name"]: _counts(db, s["name"]) for s in studies} if args.runs else {}
+    if args.json:
+        for s in studies:
+            s["runs"] = counts.get(s["name"])
+        print(json.dumps(studies, indent=1, default=str))
+        return 0
+    if not studies:
+        print(f"{args.store}: no studies")
+    for s in studies:
+        state = "complete" if s["done"] >= s["n_runs"] else "incomplete"
+        print(f"{s['name']}: {s['done']}/{s['n_runs']} runs ({state}), {s['failed']} failed; "
+              f"{len(s['algorithms'])} algorithms x {len(s['problems'])} problems; hash {s['hash'][:12]}; "
+              f"file {s['path']}")
+        for (prob, algo), (n, bad) in counts.get(s["name"], {}).items():
+            print(f"    {prob} / {algo}: {n} runs, {bad} failed")
+    return 0
+
+
+def _counts(db: Any, study: str) -> dict[tuple[str, str], tuple[int, int]]:
+    rows = db.db.execute("SELECT problem, algorithm, COUNT(*), SUM(error_type IS NOT NULL) FROM runs WHERE study=? "
+                         "GROUP BY problem, algorithm ORDER BY problem, algorithm", (study,)).fetchall()
+    return {(p, a): (int(n), int(bad or 0)) for p, a, n, bad in rows}
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    from .study import load_study
+
+    study = load_study(args.file)
+    print(f"{args.file}: study {study.name!r} is valid: {len(study.algorithms)} algorithms x "
+          f"{len(study.problems)} problems x {study.repetitions} repetitions = {study.n_runs} runs; "
+          f"store {study.default_store}")
+    return 0
+
+
+# ---------------------------------------------------------------------- standalone
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m optframe.studies ARGS`` (the same as ``optframe study ARGS``)."""
+    parser = argparse.ArgumentParser(prog="optframe")
+    sub = parser.add_subparsers(dest="command")
+    register(sub)
+    args = parser.parse_args(["study", *(sys.argv[1:] if argv is None else argv)])
+    try:
+        return int(args.func(args) or 0)
+    except (OptframeError, ValueError, TypeError, FileNotFoundError) as exc:
+        if os.environ.get("OPTFRAME_DEBUG"):
+            raise
+        print(f"optframe: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("optframe: interrupted (stored runs are kept; run again to resume)", file=sys.stderr)
+        return 130

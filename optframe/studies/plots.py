@@ -1,0 +1,238 @@
+"""Study plots as PNG files (matplotlib's object API on the Agg canvas: no pyplot, no display).
+
+``<study>_convergence.png``
+    per problem, the median and inter-quartile band over runs of the best-so-far ``f - f*``
+    against function evaluations, one line per algorithm (log-log).
+``<study>_ecdf.png``
+    COCO's runtime ECDF: for each algorithm, the fraction of (problem, target) pairs reached
+    within a budget of ``evaluations / dimension`` (averaged over the runs of each problem, no
+    bootstrap); a cross marks the largest budget used.
+``<study>_precision_time.png``
+    the paper's Fig. 7: mean time and success rate against ``k`` for runs whose tolerance is
+    ``10^-k`` (the run's ``tolerance`` tag, else its ``stopping.target_gap``).
+``<study>_step_sizes.png``
+    the paper's Figs. 8-11: per problem, the median error ``f - f*`` against evaluations for
+    each step size (the run's ``step`` tag, else the ``step`` parameter in its algorithm spec).
+    The trace holds ``(nfev, best f)``, so the x axis counts evaluations, not iterations.
+
+The last two are written only when the study's runs carry tolerances or step sizes.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .reports import GROUP, ReportError, first_hits
+from .store import KEY
+
+_FLOOR = 1e-16  # errors below this are drawn at it (log axes cannot show 0)
+_COLS = 3
+
+
+def _figure(n_panels: int = 1, width: float = 4.8, height: float = 3.6) -> tuple[Any, list[Any]]:
+    try:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+    except ImportError:
+        raise ReportError("plots need matplotlib: pip install 'optframe[plot]'") from None
+    cols = min(_COLS, n_panels)
+    rows = math.ceil(n_panels / cols)
+    fig = Figure(figsize=(width * cols, height * rows), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = [fig.add_subplot(rows, cols, i + 1) for i in range(n_panels)]
+    return fig, axes
+
+
+def write_plots(runs: pd.DataFrame, traces: pd.DataFrame, targets: dict[str, tuple[float, ...]],
+                folder: Path) -> list[Path]:
+    """Every applicable plot of every study in ``runs``; returns the files written."""
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+    for study, t in targets.items():
+        r = runs[(runs["study"] == study) & ~runs["failed"]]
+        tr = traces[traces["study"] == study]
+        if r.empty:
+            continue
+        safe = re.sub(r"[^\w.\-]+", "_", study)
+        for name, draw in (("convergence", lambda p: plot_convergence(r, tr, p)),
+                           ("ecdf", lambda p: plot_ecdf(r, tr, t, p)),
+                           ("precision_time", lambda p: plot_precision_time(r, p)),
+                           ("step_sizes", lambda p: plot_step_sizes(r, tr, p))):
+            path = folder / f"{safe}_{name}.png"
+            if draw(path):
+                written.append(path)
+    return written
+
+
+# ---------------------------------------------------------------------- curves
+def _curves(runs: pd.DataFrame, traces: pd.DataFrame, grid: np.ndarray, ref: float) -> np.ndarray:
+    """Best-so-far ``f - ref`` at each grid budget, one row per run (NaN before its first evaluation)."""
+    traces = traces[traces["problem"].isin(runs["problem"].unique()) & traces["algorithm"].isin(runs["algorithm"].unique())]
+    by_run = {k: g for k, g in traces.groupby(KEY, sort=False)}
+    out = np.full((len(runs), grid.size), np.nan)
+    for i, row in enumerate(runs[KEY].itertuples(index=False, name=None)):
+        tr = by_run.get(row)
+        if tr is None:
+            continue
+        nfev, best = tr["nfev"].to_numpy(float), tr["best_f"].to_numpy(float)
+        idx = np.searchsorted(nfev, grid, side="right") - 1
+        vals = np.where(idx >= 0, best[np.maximum(idx, 0)], np.nan)
+        out[i] = np.maximum(vals - ref, _FLOOR)
+    # an algorithm's curve ends with its longest run (nothing is known past its budget)
+    out[:, grid > runs["nfev"].max()] = np.nan
+    return out
+
+
+def _reference(problem_runs: pd.DataFrame) -> float:
+    """``f*`` where known, else the best value any run found on the problem."""
+    f_star = problem_runs["f_star"].dropna()
+    return float(f_star.iloc[0]) if len(f_star) else float(problem_runs["fun"].min())
+
+
+def _grid(runs: pd.DataFrame, points: int = 160, log: bool = True) -> np.ndarray:
+    top = max(2.0, float(runs["nfev"].max()))
+    g = np.geomspace(1, top, points) if log else np.linspace(1, top, points)
+    return np.unique(np.round(g))
+
+
+def _band(curves: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Median and quartiles over runs; a run that has not evaluated yet counts as +inf, so a
+    quantile shows only once enough runs have started (no interpolation across runs)."""
+    filled = np.where(np.isnan(curves), np.inf, curves)
+    out = [np.percentile(filled, q, axis=0, method="inverted_cdf") for q in (50, 25, 75)]
+    return tuple(np.where(np.isinf(v), np.nan, v) for v in out)  # type: ignore[return-value]
+
+
+def _ylabel(runs: pd.DataFrame) -> str:
+    return "best f - f*" if runs["f_star"].notna().all() else "best f - f* (f* unknown: best f found)"
+
+
+def plot_convergence(runs: pd.DataFrame, traces: pd.DataFrame, path: Path) -> bool:
+    problems = list(dict.fromkeys(runs["problem"]))
+    fig, axes = _figure(len(problems))
+    for ax, prob in zip(axes, problems):
+        sub = runs[runs["problem"] == prob]
+        grid, ref = _grid(sub), _reference(sub)
+        for algo, g in sub.groupby("algorithm", sort=False):
+            med, lo, hi = _band(_curves(g, traces, grid, ref))
+            line, = ax.step(grid, med, where="post", label=f"{algo} ({len(g)})")
+            ax.fill_between(grid, lo, hi, step="post", alpha=0.2, color=line.get_color(), linewidth=0)
+        ax.set(xscale="log", yscale="log", title=prob, xlabel="function evaluations", ylabel=_ylabel(sub))
+        ax.legend(fontsize="small")
+    fig.suptitle("Convergence: median and inter-quartile range over runs", fontsize="medium")
+    fig.savefig(path, dpi=100)
+    return True
+
+
+def plot_ecdf(runs: pd.DataFrame, traces: pd.DataFrame, targets: Sequence[float], path: Path) -> bool:
+    fig, (ax,) = _figure(1, 6.4, 4.4)
+    known = runs[runs["f_star"].notna()]
+    if known.empty:
+        ax.text(0.5, 0.5, "no problem has a known f*", ha="center", transform=ax.transAxes)
+    hits = first_hits(known, traces, targets)
+    for algo, g in known.groupby("algorithm", sort=False):
+        x, w = _ecdf_points(g, hits, targets)
+        order = np.argsort(x, kind="stable")
+        x, y = x[order], np.cumsum(w[order])
+        finite = np.isfinite(x)
+        budget = float((g["nfev"] / g["n"]).max())
+        top = y[finite][-1] if finite.any() else 0.0
+        line, = ax.step(np.r_[0.5, x[finite], budget], np.r_[0.0, y[finite], top], where="post", label=algo)
+        ax.plot([budget], [top], "x", color=line.get_color())  # COCO's mark of the largest budget
+    ax.set(xscale="log", ylim=(-0.02, 1.02), xlabel="function evaluations / dimension",
+           ylabel="fraction of (problem, target) pairs",
+           title=f"Runtime ECDF, targets |f - f*| <= {', '.join(f'{t:g}' for t in targets)}")
+    ax.grid(alpha=0.3)
+    if len(known):
+        ax.legend(fontsize="small", loc="upper left")
+    fig.savefig(path, dpi=100)
+    return True
+
+
+def _ecdf_points(g: pd.DataFrame, hits: pd.DataFrame, targets: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+    """Runtimes (evaluations / n; inf when never reached) with weights that make each
+    (problem, target) pair count once, whatever its number of runs."""
+    xs, ws = [], []
+    n_pairs = g["problem"].nunique() * len(targets)
+    for _, pg in g.groupby("problem", sort=False):
+        h = hits.loc[pd.MultiIndex.from_frame(pg[KEY])]
+        dim = pg["n"].to_numpy(float)
+        for t in targets:
+            xs.append(np.where(np.isnan(h[t].to_numpy(float)), np.inf, h[t].to_numpy(float) / dim))
+            ws.append(np.full(len(pg), 1.0 / (len(pg) * n_pairs)))
+    return np.concatenate(xs), np.concatenate(ws)
+
+
+def _tolerance(row: pd.Series) -> float:
+    tags, stopping = row["tags"] or {}, row["stopping"] or {}
+    value = tags.get("tolerance", stopping.get("target_gap"))
+    return float(value) if isinstance(value, (int, float)) and value > 0 else math.nan
+
+
+def plot_precision_time(runs: pd.DataFrame, path: Path) -> bool:
+    tol = runs.apply(_tolerance, axis=1) if len(runs) else pd.Series(dtype=float)
+    r = runs.assign(tol=tol.to_numpy()).dropna(subset=["tol"])
+    if r["tol"].nunique() < 1 or r.empty:
+        return False
+    r = r.assign(k=(-np.log10(r["tol"])).round(2))
+    reached = np.where(r["f_star"].notna(), (r["fun"] - r["f_star"]).abs() <= r["tol"], r["success"].astype(bool))
+    r = r.assign(reached=reached.astype(float))
+    fig, (ax_t, ax_s) = _figure(2)
+    for algo, g in r.groupby("algorithm", sort=False):
+        s = g.groupby("k").agg(time=("time", "mean"), reached=("reached", "mean")).sort_index()
+        ax_t.plot(s.index, s["time"], "o-", label=algo)
+        ax_s.plot(s.index, s["reached"], "o-", label=algo)
+    ax_t.set(yscale="log", xlabel="k (tolerance 10^-k)", ylabel="mean time per run (s)", title="Time against precision")
+    ax_s.set(ylim=(-0.02, 1.02), xlabel="k (tolerance 10^-k)", ylabel="fraction of runs within tolerance",
+             title="Success against precision")
+    for ax in (ax_t, ax_s):
+        ax.set_xticks(sorted(r["k"].unique()))
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize="small")
+    fig.savefig(path, dpi=100)
+    return True
+
+
+def _step(row: pd.Series) -> float:
+    value = (row["tags"] or {}).get("step")
+    if value is None:
+        from ..spec import parse_chain
+
+        try:
+            stages = parse_chain(row["algorithm_spec"])
+        except ValueError:
+            return math.nan
+        values = [s.kwargs["step"] for s in stages if "step" in s.kwargs]
+        value = values[-1] if values else None
+    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else math.nan
+
+
+def plot_step_sizes(runs: pd.DataFrame, traces: pd.DataFrame, path: Path) -> bool:
+    steps = runs.apply(_step, axis=1) if len(runs) else pd.Series(dtype=float)
+    r = runs.assign(step=steps.to_numpy()).dropna(subset=["step"])
+    if r.empty:
+        return False
+    problems = list(dict.fromkeys(r["problem"]))
+    fig, axes = _figure(len(problems))
+    for ax, prob in zip(axes, problems):
+        sub = r[r["problem"] == prob]
+        grid, ref = _grid(sub, log=False), _reference(sub)
+        shared = sub.groupby("step")["algorithm"].nunique().max() > 1
+        for (step, algo), g in sorted(sub.groupby(["step", "algorithm"], sort=False), key=lambda kv: kv[0]):
+            med, _, _ = _band(_curves(g, traces, grid, ref))
+            ax.step(grid, med, where="post", label=f"step={step:g}" + (f" ({algo})" if shared else ""))
+        ax.set(yscale="log", title=prob, xlabel="function evaluations (trace: nfev, best f)", ylabel=_ylabel(sub))
+        ax.legend(fontsize="small")
+    fig.suptitle("Error for each step size\n(median over runs)", fontsize="medium")
+    fig.savefig(path, dpi=100)
+    return True
+
+
+__all__ = ["GROUP", "plot_convergence", "plot_ecdf", "plot_precision_time", "plot_step_sizes", "write_plots"]

@@ -1,0 +1,306 @@
+"""Study reports: pandas tables per algorithm x problem, rendered as markdown, CSV, LaTeX or parquet.
+
+Statistics (over the runs that finished without an error; failed runs are counted apart and
+listed with their error):
+
+``success``
+    fraction of runs the problem's own judge accepted (``Result.success``).
+``succ <t>``
+    fraction of runs whose best value is within ``t`` of the optimum: ``|f - f*| <= t``.
+``ERT <t>``
+    expected running time as COCO defines it: the evaluations of all runs, each counted until
+    it first reached the target (read from its trace) or until its end, divided by the number
+    of runs that reached it; infinite when none did. NaN when ``f*`` is unknown.
+``f best/mean/median/std``, ``nfev``, ``njev``, ``time``
+    over the runs (means for the counts and the time in seconds).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .store import KEY, Store, StoreError, decode
+from .study import DEFAULT_TARGETS, tomllib
+
+FORMATS = ("markdown", "csv", "latex", "parquet")
+GROUP = ["study", "problem", "algorithm"]
+
+
+class ReportError(StoreError):
+    """A report that cannot be made (unknown study, missing optional dependency, bad format)."""
+
+
+# ---------------------------------------------------------------------- loading
+def load_runs(store: str | Path | Store, study: str | None = None) -> pd.DataFrame:
+    """The ``runs`` table as a DataFrame, JSON columns decoded, ``failed`` added."""
+    db = _open(store)
+    try:
+        names, rows = db.rows(study)
+    finally:
+        if not isinstance(store, Store):
+            db.close()
+    df = pd.DataFrame([decode(names, r) for r in rows], columns=names)
+    df["failed"] = df["error_type"].notna()
+    for col in ("fun", "f_star", "time", "wall_time"):
+        df[col] = pd.to_numeric(df[col], errors="coerce").astype(float)
+    return df
+
+
+def load_traces(store: str | Path | Store, study: str | None = None) -> pd.DataFrame:
+    """The ``traces`` table: one row per improvement ``(nfev, best_f)`` of each run."""
+    db = _open(store)
+    try:
+        rows = db.trace_rows(study)
+    finally:
+        if not isinstance(store, Store):
+            db.close()
+    df = pd.DataFrame(rows, columns=[*KEY, "i", "nfev", "best_f"])
+    df["best_f"] = df["best_f"].astype(float)
+    return df
+
+
+def _open(store: str | Path | Store) -> Store:
+    return store if isinstance(store, Store) else Store(store, create=False)
+
+
+# ---------------------------------------------------------------------- statistics
+def first_hits(runs: pd.DataFrame, traces: pd.DataFrame, targets: Sequence[float]) -> pd.DataFrame:
+    """Per run (indexed by its key), the evaluations at which ``|best f - f*| <= t`` first held (NaN: never)."""
+    index = pd.MultiIndex.from_frame(runs[KEY]) if len(runs) else pd.MultiIndex.from_tuples([], names=KEY)
+    out = pd.DataFrame(index=index)
+    if traces.empty:
+        for t in targets:
+            out[t] = np.nan
+        return out
+    tr = traces.merge(runs[[*KEY, "f_star"]], on=KEY, how="inner")
+    gap = (tr["best_f"] - tr["f_star"]).abs()
+    for t in targets:
+        hit = tr.loc[gap <= t].groupby(KEY)["nfev"].min()
+        out[t] = hit.reindex(index).astype(float).to_numpy()
+    return out
+
+
+def ert(evals_to_hit: np.ndarray, nfev: np.ndarray) -> float:
+    """COCO's ERT: each run's evaluations until its first hit (NaN: no hit, then all of its
+    evaluations count), summed over runs, divided by the number of hits."""
+    hit = ~np.isnan(evals_to_hit)
+    if not hit.any():
+        return math.inf
+    return float(np.where(hit, evals_to_hit, nfev).sum() / hit.sum())
+
+
+def summary_table(runs: pd.DataFrame, traces: pd.DataFrame, targets: Sequence[float],
+                  order: dict[str, tuple[list[str], list[str]]] | None = None) -> pd.DataFrame:
+    """One row per (study, problem, algorithm); columns described in the module docstring."""
+    hits = first_hits(runs, traces, targets)
+    rows = []
+    for key, group in runs.groupby(GROUP, sort=False):
+        rows.append({**dict(zip(GROUP, key)), **_row(group, hits, targets)})
+    table = pd.DataFrame(rows, columns=[*GROUP, *_columns(targets)])
+    if order:
+        table = _ordered(table, order)
+    return table.set_index(GROUP)
+
+
+def _columns(targets: Sequence[float]) -> list[str]:
+    return (["runs", "failed", "success", *[f"succ {t:g}" for t in targets], *[f"ERT {t:g}" for t in targets],
+             "f best", "f mean", "f median", "f std", "nfev", "njev", "time"])
+
+
+def _row(group: pd.DataFrame, hits: pd.DataFrame, targets: Sequence[float]) -> dict[str, Any]:
+    ok = group[~group["failed"]]
+    fun, nfev = ok["fun"].to_numpy(float), ok["nfev"].to_numpy(float)
+    known = ok["f_star"].notna().all() and len(ok) > 0
+    row: dict[str, Any] = {"runs": len(group), "failed": int(group["failed"].sum()),
+                           "success": ok["success"].astype(float).mean() if len(ok) else np.nan}
+    run_hits = hits.loc[pd.MultiIndex.from_frame(ok[KEY])] if len(ok) else hits.iloc[:0]
+    for t in targets:
+        if not known:
+            row[f"succ {t:g}"] = row[f"ERT {t:g}"] = np.nan
+            continue
+        reached = np.abs(fun - ok["f_star"].to_numpy(float)) <= t
+        h = run_hits[t].to_numpy(float)
+        h = np.where(reached & np.isnan(h), nfev, h)  # reached but no trace row: count all evaluations
+        row[f"succ {t:g}"] = float(reached.mean())
+        row[f"ERT {t:g}"] = ert(np.where(reached, h, np.nan), nfev)
+    stats = {"f best": np.min, "f mean": np.mean, "f median": np.median, "f std": lambda v: np.std(v, ddof=1)}
+    for name, fn in stats.items():
+        row[name] = float(fn(fun)) if len(fun) > (name == "f std") else np.nan
+    for name in ("nfev", "njev", "time"):
+        row[name] = float(ok[name].astype(float).mean()) if len(ok) else np.nan
+    return row
+
+
+def _ordered(table: pd.DataFrame, order: dict[str, tuple[list[str], list[str]]]) -> pd.DataFrame:
+    """Rows in the study file's order (problems, then algorithms), not alphabetically."""
+    if table.empty:
+        return table
+    rank = {(study, kind, label): i for study, (algos, probs) in order.items()
+            for kind, labels in (("a", algos), ("p", probs)) for i, label in enumerate(labels)}
+    p = [rank.get((s, "p", x), len(rank)) for s, x in zip(table["study"], table["problem"])]
+    a = [rank.get((s, "a", x), len(rank)) for s, x in zip(table["study"], table["algorithm"])]
+    table = table.assign(_p=p, _a=a).sort_values(["study", "_p", "_a"], kind="stable")
+    return table.drop(columns=["_p", "_a"]).reset_index(drop=True)
+
+
+# ---------------------------------------------------------------------- the report
+@dataclass
+class Report:
+    """Tables of one store (all its studies, or one); render with :meth:`render`."""
+
+    store: Path
+    table: pd.DataFrame
+    errors: pd.DataFrame
+    studies: list[dict[str, Any]]
+    targets: dict[str, tuple[float, ...]]
+    plots: list[Path] = field(default_factory=list)
+
+    def results(self) -> pd.DataFrame:
+        cols = ["runs", "failed", "success", "f best", "f mean", "f median", "f std", "nfev", "njev", "time"]
+        return self.table[cols]
+
+    def target_table(self, study: str) -> pd.DataFrame:
+        t = self.targets[study]
+        sub = self.table.xs(study, level="study", drop_level=True) if len(self.table) else self.table
+        return sub[[*[f"succ {x:g}" for x in t], *[f"ERT {x:g}" for x in t]]]
+
+    def to_markdown(self) -> str:
+        out = []
+        for info in self.studies:
+            name = info["name"]
+            out.append(f"## Study `{name}`\n")
+            out.append(f"{info['done']} of {info['n_runs']} runs stored, {info['failed']} failed; store `{self.store}`.\n")
+            if name not in self.table.index.get_level_values("study"):
+                continue
+            res = self.results().xs(name, level="study")
+            out.append("### Results (runs without error)\n")
+            out.append(res.reset_index().to_markdown(index=False, floatfmt=".4g") + "\n")
+            out.append("### Targets: success rate and ERT (evaluations) for |f - f*| <= t\n")
+            out.append(self.target_table(name).reset_index().to_markdown(index=False, floatfmt=".4g") + "\n")
+            errs = self.errors[self.errors["study"] == name]
+            if len(errs):
+                out.append(f"### Failed runs ({len(errs)})\n")
+                shown = errs.drop(columns=["study"]).head(50)
+                out.append(shown.to_markdown(index=False) + "\n")
+                if len(errs) > 50:
+                    out.append(f"... and {len(errs) - 50} more (see the runs table of the store).\n")
+        for p in self.plots:
+            out.append(f"![{p.stem}]({p})")
+        return "\n".join(out).rstrip() + "\n"
+
+    def flat(self) -> pd.DataFrame:
+        return self.table.reset_index()
+
+    def to_csv(self) -> str:
+        return self.flat().to_csv(index=False)
+
+    def to_latex(self) -> str:
+        from tabulate import tabulate
+
+        parts = []
+        for info in self.studies:
+            if info["name"] not in self.table.index.get_level_values("study"):
+                continue
+            sub = self.table.xs(info["name"], level="study").reset_index()
+            parts.append(f"% study {info['name']}\n" + tabulate(sub, headers="keys", tablefmt="latex_booktabs",
+                                                                 floatfmt=".4g", showindex=False))
+        return "\n\n".join(parts) + "\n"
+
+    def to_parquet(self, path: str | Path) -> Path:
+        try:
+            import pyarrow  # noqa: F401
+        except ImportError:
+            raise ReportError("parquet output needs pyarrow: pip install 'optframe[parquet]'") from None
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self.flat().to_parquet(path, index=False)
+        return path
+
+    def render(self, fmt: str = "markdown", output: str | Path | None = None) -> str | None:
+        """The report as text in ``fmt`` (written to ``output`` when given; parquet needs ``output``)."""
+        if fmt not in FORMATS:
+            raise ReportError(f"unknown report format {fmt!r}; choose one of {', '.join(FORMATS)}")
+        if fmt == "parquet":
+            if output is None:
+                raise ReportError("parquet is a binary format: give an output file (--output PATH)")
+            self.to_parquet(output)
+            return None
+        text = {"markdown": self.to_markdown, "csv": self.to_csv, "latex": self.to_latex}[fmt]()
+        if output is not None:
+            Path(output).parent.mkdir(parents=True, exist_ok=True)
+            Path(output).write_text(text, encoding="utf-8")
+            return None
+        return text
+
+
+def report(source: str | Path, *, study: str | None = None, targets: Sequence[float] | None = None,
+           plots: str | Path | None = None, store: str | Path | None = None) -> Report:
+    """Tables (and PNG plots in the folder ``plots``) of the runs in ``source``: a store, or a
+    study file (then its store: ``store`` or ``results/<name>.sqlite``).
+
+    ``study`` picks one study of a store holding several; ``targets`` overrides the tolerances
+    stored with each study.
+    """
+    store, study = resolve(source, study, store)
+    with Store(store, create=False) as db:
+        infos = [s for s in db.studies() if study is None or s["name"] == study]
+        if study is not None and not infos:
+            names = ", ".join(s["name"] for s in db.studies()) or "none"
+            raise ReportError(f"{store} holds no study {study!r} (studies: {names})")
+        runs, traces = load_runs(db, study), load_traces(db, study)
+        per_study = {s["name"]: _targets(db, s["name"], targets) for s in infos}
+    order = {s["name"]: (s["algorithms"], s["problems"]) for s in infos}
+    runs = _ordered(runs, order) if len(runs) else runs  # tables and plots in the study file's order
+    tables = [summary_table(runs[runs["study"] == name], traces[traces["study"] == name], t, order)
+              for name, t in per_study.items()]
+    table = pd.concat(tables) if tables else summary_table(runs, traces, DEFAULT_TARGETS)
+    errors = runs.loc[runs["failed"], [*KEY, "error_type", "error_message"]].reset_index(drop=True)
+    rep = Report(Path(store), table, errors, infos, per_study)
+    if plots is not None:
+        from .plots import write_plots
+
+        rep.plots = write_plots(runs, traces, per_study, Path(plots))
+    return rep
+
+
+def resolve(store_or_file: str | Path, study: str | None = None, store: str | Path | None = None) -> tuple[Path, str | None]:
+    """A store path and study name from a store or a study file (whose default store is used)."""
+    path = Path(store_or_file)
+    if path.suffix == ".toml":
+        try:
+            with open(path, "rb") as fh:
+                name = tomllib.load(fh).get("name")
+        except FileNotFoundError:
+            raise ReportError(f"{path}: no such study file") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise ReportError(f"{path}: invalid TOML: {exc}") from None
+        if not isinstance(name, str):
+            raise ReportError(f"{path}: the study file has no name")
+        return Path(store) if store else Path("results") / f"{name}.sqlite", study or name
+    return path, study
+
+
+def _targets(db: Store, name: str, override: Sequence[float] | None) -> tuple[float, ...]:
+    if override:
+        return tuple(float(t) for t in override)
+    info = db.study_info(name)
+    value = (info or {}).get("data", {}).get("targets", DEFAULT_TARGETS)
+    return tuple(float(t) for t in value)
+
+
+def print_report(rep: Report, fmt: str = "markdown", output: str | Path | None = None) -> None:
+    text = rep.render(fmt, output)
+    if text is not None:
+        sys.stdout.write(text)
+
+
+__all__ = ["FORMATS", "Report", "ReportError", "ert", "first_hits", "load_runs", "load_traces", "report",
+           "resolve", "summary_table"]

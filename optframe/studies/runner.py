@@ -1,0 +1,471 @@
+"""The study runner: a study expands into independent runs, executed anywhere, stored by the parent.
+
+A run is a :class:`RunTask`: plain data (spec strings, numbers) that any worker rebuilds into a
+problem and a chain, so the same task gives the same result on every executor. Its generator is
+``SeedSequence(seed, (study, algorithm label, problem label, repetition))``; with
+``start = "uniform"`` its start point comes from ``SeedSequence(seed, (study, "start", problem
+label, repetition))``, so every algorithm starts a repetition from the same point.
+
+:func:`execute_run` never raises for a failing run: the error (type, message, traceback) goes
+into the run's record, which the parent stores like any other.
+
+Executors yield records as runs finish; only the parent writes the store. Worker processes
+(``process``: a ``ProcessPoolExecutor`` on a forkserver, else spawn, context; ``dask``:
+``distributed``) receive tasks in chunks sized so that a chunk holds about 20 ms of work (one run
+per message when runs are slower), which keeps the per-run cost of the round trip small. A
+run that kills its worker process is found by re-running the runs that were in flight one at a
+time, and stored as a ``WorkerCrashed`` error.
+
+Scripts that call :func:`run_study` with worker processes need the usual multiprocessing guard
+``if __name__ == "__main__":`` (workers import the main script again); ``optframe study run``
+needs nothing.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import time
+import traceback
+from collections import deque
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import OptframeError
+from .plugins import load_plugins
+from .progress import Progress
+from .store import Store
+from .study import Study, load_study
+
+EXECUTORS = ("serial", "process", "dask")
+_WINDOW_PER_WORKER = 4  # chunks in flight per worker: enough to hide latency, bounded memory
+_CHUNK_SECONDS = 0.02  # cheap runs travel in chunks of about this much work (one message each)
+_MAX_CHUNK = 32
+
+
+class RunnerError(OptframeError, RuntimeError):
+    """The runner itself cannot go on (an executor that cannot start, a missing dependency)."""
+
+
+@dataclass(frozen=True)
+class RunTask:
+    """One run as plain, picklable data."""
+
+    study: str
+    algorithm: str
+    problem: str
+    repetition: int
+    algorithm_spec: str
+    problem_spec: str
+    seed: int
+    stopping: tuple[tuple[str, Any], ...]
+    tags: tuple[tuple[str, Any], ...] = ()
+    plugins: tuple[str, ...] = ()
+    start: str = "none"
+    start_points: int = 1
+    success_atol: float | None = None
+    nonfinite: str = "stop"
+    x0: tuple[Any, ...] | None = None
+
+    @property
+    def key(self) -> tuple[str, str, str, int]:
+        return (self.study, self.algorithm, self.problem, self.repetition)
+
+
+@dataclass
+class StudyRun:
+    """What :func:`run_study` did."""
+
+    study: str
+    store: Path
+    total: int
+    skipped: int
+    done: int
+    failed: int
+    failed_total: int
+    wall_time: float
+
+    def __str__(self) -> str:
+        return (f"study {self.study!r}: {self.total} runs, {self.done} run now, {self.skipped} already stored; "
+                f"{self.failed_total} failed ({self.failed} now); {self.wall_time:.2f} s; store {self.store}")
+
+
+def expand(study: Study) -> list[RunTask]:
+    """Every run of ``study``, problem-major (the order does not affect any result)."""
+    tasks = []
+    for p in study.problems:
+        for a in study.algorithms:
+            stopping = tuple(sorted(study.stopping_for(a, p).items()))
+            tags = tuple({**p.tags, **a.tags}.items())
+            for rep in range(study.repetitions):
+                tasks.append(RunTask(study.name, a.label, p.label, rep, a.spec, p.spec, study.seed, stopping, tags,
+                                     study.plugins, study.start, study.start_points, study.success_atol,
+                                     study.nonfinite, p.x0))
+    return tasks
+
+
+# ---------------------------------------------------------------------- one run
+_problems: dict[str, tuple[Any, Any]] = {}
+
+
+def _problem(spec: str) -> Any:
+    """Problems are stateless, so a worker builds each one once (IK problems are not free to build);
+    the cached one is used only while its name still maps to the same registered factory."""
+    from ..registry import make_problem, problems
+    from ..spec import parse_stage
+
+    factory = problems.get(parse_stage(spec).name)
+    cached = _problems.get(spec)
+    if cached is not None and cached[0] is factory:
+        return cached[1]
+    if len(_problems) > 64:
+        _problems.clear()
+    problem = make_problem(spec)
+    _problems[spec] = (factory, problem)
+    return problem
+
+
+def execute_run(task: RunTask) -> dict[str, Any]:
+    """Run ``task`` and return its record (plain data); a failing run returns its error instead."""
+    from ..chain import Chain
+    from ..result import Stopping
+    from ..seeding import make_rng
+
+    t0 = time.perf_counter()
+    rec: dict[str, Any] = {
+        "study": task.study, "algorithm": task.algorithm, "problem": task.problem, "repetition": task.repetition,
+        "algorithm_spec": task.algorithm_spec, "problem_spec": task.problem_spec, "seed": task.seed,
+        "seed_key": list(task.key), "tags": dict(task.tags), "stopping": dict(task.stopping),
+    }
+    try:
+        load_plugins(task.plugins)
+        problem = _problem(task.problem_spec)
+        rec["n"], rec["f_star"] = problem.n, problem.f_star
+        chain = Chain.from_spec(task.algorithm_spec)
+        x0 = _start(task, problem)
+        rec["x0"] = None if x0 is None else x0.tolist()
+        rules = dict(task.stopping)
+        if "target_gap" in rules:
+            rules["target"] = problem.f_star + rules.pop("target_gap")
+        result = chain.run(problem, x0=x0, seed=make_rng(task.seed, task.key), stopping=Stopping(**rules),
+                           nonfinite=task.nonfinite, success_atol=task.success_atol)
+        _fill(rec, result)
+        metrics = getattr(problem, "run_metrics", None)
+        if callable(metrics):
+            rec["extra"] = _plain(metrics(result.x))
+    except Exception as exc:  # a failing run is data, not the end of the study
+        rec.update(error_type=_qualname(type(exc)), error_message=str(exc), traceback=traceback.format_exc())
+    rec["wall_time"] = time.perf_counter() - t0
+    return rec
+
+
+def _start(task: RunTask, problem: Any) -> np.ndarray | None:
+    if task.x0 is not None:
+        return np.array(task.x0, dtype=float)
+    if task.start == "none":
+        return None
+    from ..seeding import make_rng
+
+    rng = make_rng(task.seed, (task.study, "start", task.problem, task.repetition))
+    lower, upper = problem.lower, problem.upper
+    X = lower + rng.random((task.start_points, problem.n)) * (upper - lower)
+    return X[0] if task.start_points == 1 else X
+
+
+def _fill(rec: dict[str, Any], result: Any) -> None:
+    rec.update(
+        x=np.asarray(result.x, dtype=float).tolist(), fun=float(result.fun), nfev=int(result.nfev),
+        njev=int(result.njev), nit=int(result.nit), success=bool(result.success), stop_reason=result.stop_reason,
+        message=result.message, time=float(result.time),
+    )
+    stages = result.stages or [result]
+    rec["stages"] = [{"spec": s.method, "fun": float(s.fun), "nfev": int(s.nfev), "njev": int(s.njev),
+                      "nit": int(s.nit), "time": float(s.time), "stop_reason": s.stop_reason, "success": bool(s.success)}
+                     for s in stages]
+    trace = np.asarray(result.trace, dtype=float).reshape(-1, 2)
+    rec["trace_nfev"] = trace[:, 0].astype(np.int64).tolist()
+    rec["trace_f"] = trace[:, 1].tolist()
+
+
+def _plain(value: Any) -> Any:
+    """JSON-ready data from a problem's ``run_metrics`` (numpy scalars and arrays included)."""
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def _qualname(cls: type) -> str:
+    return cls.__qualname__ if cls.__module__ in ("builtins", "__main__") else f"{cls.__module__}.{cls.__qualname__}"
+
+
+def crash_record(task: RunTask, error_type: str, message: str) -> dict[str, Any]:
+    """The record of a run whose worker died (it cannot tell its own error)."""
+    return {"study": task.study, "algorithm": task.algorithm, "problem": task.problem, "repetition": task.repetition,
+            "algorithm_spec": task.algorithm_spec, "problem_spec": task.problem_spec, "seed": task.seed,
+            "seed_key": list(task.key), "tags": dict(task.tags), "stopping": dict(task.stopping),
+            "error_type": error_type, "error_message": message}
+
+
+def execute_chunk(tasks: Sequence[RunTask]) -> list[dict[str, Any]]:
+    """Several runs in one message to a worker (for runs much cheaper than a round trip)."""
+    return [execute_run(t) for t in tasks]
+
+
+class Chunker:
+    """Sizes chunks from the runs seen so far: one run per message until a few have finished,
+    then as many as take about ``_CHUNK_SECONDS`` (so runs of a second or more go one by one).
+    Chunking changes no result: every run is rebuilt from its own task."""
+
+    def __init__(self) -> None:
+        self.seconds = 0.0
+        self.runs = 0
+
+    def seen(self, rec: dict[str, Any]) -> None:
+        self.seconds += rec.get("wall_time") or 0.0
+        self.runs += 1
+
+    def take(self, queue: deque[RunTask]) -> list[RunTask]:
+        size = 1
+        if self.runs >= 4:
+            size = int(min(_MAX_CHUNK, max(1.0, _CHUNK_SECONDS / max(self.seconds / self.runs, 1e-6))))
+        return [queue.popleft() for _ in range(min(size, len(queue)))]
+
+
+# ---------------------------------------------------------------------- executors
+def run_serial(tasks: Sequence[RunTask], **_: Any) -> Iterator[dict[str, Any]]:
+    for task in tasks:
+        yield execute_run(task)
+
+
+def _mp_context() -> multiprocessing.context.BaseContext:
+    # forkserver forks workers from a clean server that has imported optframe once (fast start,
+    # no inherited threads or locks); spawn where forkserver does not exist.
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        ctx = multiprocessing.get_context("forkserver")
+        ctx.set_forkserver_preload(["optframe.studies._preload"])
+        return ctx
+    return multiprocessing.get_context("spawn")
+
+
+def _init_worker(plugins: tuple[str, ...], started: Any) -> None:
+    load_plugins(plugins)
+    started.set()
+
+
+def run_processes(tasks: Sequence[RunTask], workers: int, plugins: Sequence[str] = (), **_: Any) -> Iterator[dict[str, Any]]:
+    """Local worker processes; a run that kills its worker is re-run alone and recorded as an error."""
+    ctx = _mp_context()
+    started = ctx.Event()  # set by the first worker that starts: tells a crash from a failed start
+
+    def pool(size: int) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(size, mp_context=ctx, initializer=_init_worker, initargs=(tuple(plugins), started))
+
+    queue = deque(tasks)
+    suspects: list[RunTask] = []
+    while queue:
+        executor = pool(min(workers, len(queue)))
+        try:
+            yield from _drain(executor.submit, queue, workers * _WINDOW_PER_WORKER, suspects)
+        finally:
+            executor.shutdown(wait=True, cancel_futures=True)
+        if suspects and not started.is_set():
+            raise RunnerError(_START_FAILED)
+    for task in suspects:  # each alone, so a crash names its culprit
+        executor = pool(1)
+        try:
+            yield executor.submit(execute_run, task).result()
+        except BrokenProcessPool:
+            yield crash_record(task, "WorkerCrashed", "the worker process died while running this run "
+                                                      "(killed, out of memory, or a crash in native code)")
+        finally:
+            executor.shutdown(wait=True, cancel_futures=True)
+
+
+_START_FAILED = (
+    "the worker processes died while starting, before any run: a study plugin that cannot be imported in a "
+    "fresh interpreter, or a script that calls run_study() without `if __name__ == '__main__':` (worker "
+    "processes import the main script again); see the workers' error above, or use executor='serial'")
+
+
+def _drain(submit: Callable[..., Future], queue: deque[RunTask], window: int,
+           suspects: list[RunTask]) -> Iterator[dict[str, Any]]:
+    """Keep ``window`` chunks in flight; on a broken pool, move the in-flight runs to ``suspects``."""
+    inflight: dict[Future, list[RunTask]] = {}
+    chunker = Chunker()
+    while queue or inflight:
+        broken = False
+        while queue and len(inflight) < window and not broken:
+            chunk = chunker.take(queue)
+            try:
+                inflight[submit(execute_chunk, chunk)] = chunk
+            except BrokenProcessPool:
+                queue.extendleft(reversed(chunk))
+                broken = True
+        done, _ = wait(inflight, return_when=FIRST_COMPLETED)
+        for fut in done:
+            chunk = inflight.pop(fut)
+            if isinstance(fut.exception(), BrokenProcessPool):
+                suspects.extend(chunk)
+                broken = True
+                continue
+            for rec in fut.result():
+                chunker.seen(rec)
+                yield rec
+        if broken:
+            wait(inflight)
+            for fut, chunk in inflight.items():
+                if fut.exception() is None:
+                    yield from fut.result()
+                else:
+                    suspects.extend(chunk)
+            return
+
+
+def run_dask(tasks: Sequence[RunTask], workers: int, plugins: Sequence[str] = (), address: str | None = None,
+             **_: Any) -> Iterator[dict[str, Any]]:
+    """Dask distributed: the cluster at ``address``, or a local one on loopback."""
+    distributed = _import_distributed()
+    Client, LocalCluster, as_completed = distributed.Client, distributed.LocalCluster, distributed.as_completed
+    import logging
+
+    cluster = None
+    try:
+        if address:
+            client = Client(address, timeout="30s")
+        else:
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                   dashboard_address=None, silence_logs=logging.ERROR)
+            client = Client(cluster)
+    except (OSError, TimeoutError) as exc:
+        if cluster is not None:
+            cluster.close()
+        raise RunnerError(f"cannot connect to the Dask scheduler {address or '(local cluster)'}: {exc}") from None
+    try:
+        # a remote cluster's size is its own, not this machine's core count
+        slots = sum(client.nthreads().values()) if address else workers
+        yield from _drain_dask(client, as_completed, deque(tasks), max(1, slots) * _WINDOW_PER_WORKER)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _import_distributed() -> Any:
+    try:
+        import distributed
+    except ImportError:
+        raise RunnerError("the dask executor needs dask.distributed: pip install 'optframe[dask]'") from None
+    return distributed
+
+
+def _drain_dask(client: Any, as_completed: Any, queue: deque[RunTask], window: int) -> Iterator[dict[str, Any]]:
+    from distributed import KilledWorker
+
+    inflight: dict[str, list[RunTask]] = {}
+    chunker = Chunker()
+    ac = as_completed()
+
+    def submit_more() -> None:
+        while queue and len(inflight) < window:
+            chunk = chunker.take(queue)
+            fut = client.submit(execute_chunk, chunk, pure=False)
+            inflight[fut.key] = chunk
+            ac.add(fut)
+
+    submit_more()
+    for fut in ac:
+        chunk = inflight.pop(fut.key)
+        try:
+            records = fut.result()
+        except KilledWorker as exc:
+            records = [crash_record(t, "WorkerCrashed", f"the Dask worker died while running this run: {exc}")
+                       for t in chunk]
+        fut.release()
+        for rec in records:
+            chunker.seen(rec)
+            yield rec
+        submit_more()
+
+
+# ---------------------------------------------------------------------- the study
+def run_study(
+    study: Study | str | Path,
+    *,
+    executor: str = "process",
+    workers: int | None = None,
+    address: str | None = None,
+    store: str | Path | None = None,
+    fresh: bool = False,
+    retry_failed: bool = False,
+    progress: bool | None = None,
+) -> StudyRun:
+    """Run every run of ``study`` not yet in ``store`` (default ``results/<name>.sqlite``).
+
+    Parameters
+    ----------
+    study : Study or path
+    executor : {"serial", "process", "dask"}
+    workers : int, optional
+        Worker processes (default: ``os.cpu_count()``); for Dask, the local cluster's size.
+    address : str, optional
+        Dask scheduler address (``tcp://host:8786``); without it a local cluster is started.
+    store : path, optional
+    fresh : bool
+        Discard the runs stored for this study (needed when the study file changed).
+    retry_failed : bool
+        Discard the stored runs that failed, so that they run again.
+    progress : bool, optional
+        Progress bar on stderr (default: when stderr is a terminal).
+    """
+    if getattr(multiprocessing.current_process(), "_inheriting", False):
+        raise RunnerError("run_study() was called while a worker process was starting (it imports the main script "
+                          "again): call it under `if __name__ == '__main__':`")
+    if not isinstance(study, Study):
+        study = load_study(study)
+    if executor not in EXECUTORS:
+        raise RunnerError(f"unknown executor {executor!r}; choose one of {', '.join(EXECUTORS)}")
+    if executor == "dask":
+        _import_distributed()  # before the store is touched
+    workers = _workers(workers)
+    t0 = time.perf_counter()
+    with Store(store or study.default_store) as db:
+        db.begin(study, fresh=fresh, retry_failed=retry_failed)
+        finished = db.finished(study.name)
+        tasks = [t for t in expand(study) if (t.algorithm, t.problem, t.repetition) not in finished]
+        failed_before = db.failed_count(study.name)
+        run = _pick(executor, tasks)
+        done = failed = 0
+        with Progress(study.n_runs, len(finished), failed_before, enabled=progress) as bar:
+            for rec in run(tasks, workers=workers, plugins=study.plugins, address=address):
+                db.write(rec)
+                done += 1
+                failed += rec.get("error_type") is not None
+                bar.update(rec.get("error_type") is not None)
+        return StudyRun(study.name, db.path, study.n_runs, len(finished), done, failed, failed_before + failed,
+                        time.perf_counter() - t0)
+
+
+def _workers(workers: int | None) -> int:
+    if workers is None:
+        return os.cpu_count() or 1
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise RunnerError(f"workers must be a positive integer, got {workers!r}")
+    return workers
+
+
+def _pick(executor: str, tasks: Sequence[RunTask]) -> Callable[..., Iterator[dict[str, Any]]]:
+    if not tasks:  # nothing to do: no pool or cluster to start
+        return run_serial
+    return {"serial": run_serial, "process": run_processes, "dask": run_dask}[executor]

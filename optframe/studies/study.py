@@ -1,0 +1,473 @@
+"""Study files: a benchmarking experiment declared in TOML and validated before anything runs.
+
+A study file looks like this::
+
+    name = "booth-lambda"            # file-safe: letters, digits, '_', '-', '.'
+    description = "Table 2 of the paper"
+    seed = 2011                      # every run's stream is SeedSequence(seed, run key)
+    repetitions = 30
+    targets = [1e-1, 1e-3, 1e-6]     # success tolerances on |f - f*| for the report
+    plugins = ["my_plugins.py"]      # modules or files imported first (here and in every worker)
+    start = "none"                   # or "uniform": one x0 per (problem, repetition), shared
+                                     # by every algorithm (start_points = m draws a population)
+
+    [stopping]                       # max_evals, max_iter, gtol, target, target_gap, max_time
+    max_evals = 10_000
+    target_gap = 1e-8                # stop once f <= f* + target_gap
+
+    [[algorithms]]
+    label = "em-mdfp"
+    spec = "em(m=10, max_iter=30)>mdfp"
+
+    [[algorithms]]                   # a grid expands into one entry per combination
+    label = "mdfp step={step}"
+    spec = "em>mdfp(step={step})"
+    grid = { step = [0.1, 0.5, 1.0] }    # grid values also become tags of the runs; a list
+                                         # of tables gives points: [{k = 1, tol = 0.1}, ...]
+
+    [[problems]]
+    label = "michalewicz-5"
+    spec = "hedar:michalewicz(n=5)"
+    stopping = { max_evals = 20_000 }    # per-entry overrides (algorithm > problem > study)
+    tags = { group = "hedar" }           # free scalars stored with every run
+    x0 = [0.5, 0.5, 0.5, 0.5, 0.5]       # problems only: a fixed start point (or population),
+                                         # used instead of `start`
+
+``algorithms`` and ``problems`` may also be plain spec strings (the label is then the spec).
+A string value in ``stopping`` or ``tags`` that is exactly ``"{name}"`` takes the grid value
+with its type (``stopping = { target_gap = "{tol}" }``).
+
+Validation collects every mistake (unknown key, wrong type, a spec that does not parse, an
+unknown algorithm or problem, a parameter out of range) and raises one :class:`StudyError`
+whose lines each name the file, the key and the bad value. Every algorithm chain and problem is
+built once during validation.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import re
+import sys
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..errors import OptframeError, suggest
+from .plugins import PluginError, load_plugins, resolve_plugins
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+TOP_KEYS = ("name", "description", "seed", "repetitions", "targets", "plugins", "start", "start_points",
+            "success_atol", "nonfinite", "stopping", "algorithms", "problems")
+ENTRY_KEYS = ("label", "spec", "stopping", "tags", "grid", "x0")
+STOPPING_KEYS = ("max_evals", "max_iter", "gtol", "target", "target_gap", "max_time")
+DEFAULT_TARGETS = (1e-1, 1e-3, 1e-6)
+_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.\-]*\Z")
+
+
+class StudyError(OptframeError, ValueError):
+    """A study file that cannot be run; ``problems`` lists every ``(key, message)`` found."""
+
+    def __init__(self, path: str, problems: Sequence[tuple[str, str]]):
+        self.path = path
+        self.problems = list(problems)
+        lines = [f"{path}: {key}: {msg}" if key else f"{path}: {msg}" for key, msg in self.problems]
+        head = "" if len(lines) == 1 else f"{path}: {len(lines)} problems in the study file:\n  "
+        super().__init__(head + "\n  ".join(lines))
+
+
+@dataclass(frozen=True)
+class Entry:
+    """One algorithm or problem of a study, after grid expansion."""
+
+    label: str
+    spec: str
+    stopping: dict[str, Any] = field(default_factory=dict)
+    tags: dict[str, Any] = field(default_factory=dict)
+    key: str = ""  # where it came from, e.g. "algorithms[2]" (for messages)
+    x0: tuple[Any, ...] | None = None  # problems only: a fixed start point or population
+
+
+@dataclass(frozen=True)
+class Study:
+    """A validated study. Build one with :func:`load_study` or :func:`parse_study`."""
+
+    name: str
+    path: str
+    text: str
+    data: dict[str, Any]
+    seed: int
+    repetitions: int
+    targets: tuple[float, ...]
+    stopping: dict[str, Any]
+    algorithms: tuple[Entry, ...]
+    problems: tuple[Entry, ...]
+    plugins: tuple[str, ...] = ()
+    description: str = ""
+    start: str = "none"
+    start_points: int = 1
+    success_atol: float | None = None
+    nonfinite: str = "stop"
+    f_stars: dict[str, float | None] = field(default_factory=dict)
+
+    @property
+    def hash(self) -> str:
+        """Hash of the study's content (formatting and comments do not count)."""
+        return study_hash(self.data)
+
+    @property
+    def n_runs(self) -> int:
+        return len(self.algorithms) * len(self.problems) * self.repetitions
+
+    @property
+    def default_store(self) -> Path:
+        return Path("results") / f"{self.name}.sqlite"
+
+    def stopping_for(self, algorithm: Entry, problem: Entry) -> dict[str, Any]:
+        """Effective stopping rules: the algorithm's override beats the problem's, which beats the study's."""
+        return {**self.stopping, **problem.stopping, **algorithm.stopping}
+
+    def runs(self) -> list[Any]:
+        """Every run of the study as a picklable :class:`~optframe.studies.runner.RunTask`."""
+        from .runner import expand
+
+        return expand(self)
+
+
+def study_hash(data: Mapping[str, Any]) -> str:
+    return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def load_study(path: str | Path) -> Study:
+    """Read and validate a study file (every algorithm and problem is built once)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise StudyError(str(path), [("", "no such study file")]) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise StudyError(str(path), [("", f"cannot read the study file: {exc}")]) from None
+    return parse_study(text, str(path))
+
+
+def parse_study(text: str, path: str = "<study>") -> Study:
+    """Validate study TOML ``text``; ``path`` names it in messages and anchors relative plugin paths."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise StudyError(path, [("", f"invalid TOML: {exc}")]) from None
+    return _Validator(path, text, data).study()
+
+
+class _Validator:
+    """Checks a parsed study; collects every problem instead of stopping at the first."""
+
+    def __init__(self, path: str, text: str, data: dict[str, Any]):
+        self.path, self.text, self.data = path, text, data
+        self.errors: list[tuple[str, str]] = []
+        self.plugins_ok = True
+
+    def fail(self, key: str, msg: str) -> None:
+        if (key, msg) not in self.errors:  # a pair check may find the same fault for every algorithm
+            self.errors.append((key, msg))
+
+    def raise_if_failed(self) -> None:
+        if self.errors:
+            raise StudyError(self.path, self.errors)
+
+    # ------------------------------------------------------------------ top level
+    def study(self) -> Study:
+        d = self.data
+        for key in d:
+            if key not in TOP_KEYS:
+                self.fail(key, suggest(key, TOP_KEYS, "key"))
+        name = self.name(d.get("name"))
+        seed = self.integer("seed", d.get("seed", 0), low=0)
+        reps = self.integer("repetitions", d.get("repetitions", 1), low=1)
+        targets = self.targets(d.get("targets", list(DEFAULT_TARGETS)))
+        start = self.choice("start", d.get("start", "none"), ("none", "uniform"))
+        start_points = self.integer("start_points", d.get("start_points", 1), low=1)
+        atol = self.positive("success_atol", d["success_atol"]) if "success_atol" in d else None
+        nonfinite = self.choice("nonfinite", d.get("nonfinite", "stop"), ("stop", "inf"))
+        description = self.text_value("description", d.get("description", ""))
+        stopping = self.stopping("stopping", d.get("stopping", {}))
+        plugins = self.plugins(d.get("plugins", []))
+        algorithms = self.entries("algorithms", d.get("algorithms"))
+        problems = self.entries("problems", d.get("problems"))
+        f_stars: dict[str, float | None] = {}
+        if self.plugins_ok:  # without its plugins, every name they register would be reported unknown
+            f_stars = self.build(algorithms, problems, stopping, start)
+        self.raise_if_failed()
+        return Study(name=name, path=self.path, text=self.text, data=d, seed=seed, repetitions=reps,
+                     targets=targets, stopping=stopping, algorithms=algorithms, problems=problems,
+                     plugins=plugins, description=description, start=start, start_points=start_points,
+                     success_atol=atol, nonfinite=nonfinite, f_stars=f_stars)
+
+    def name(self, value: Any) -> str:
+        if value is None:
+            self.fail("name", "missing: every study needs a name (it names the store results/<name>.sqlite)")
+        elif not isinstance(value, str) or not _NAME.match(value):
+            self.fail("name", f"{value!r} is not a valid study name (letters, digits, '_', '-', '.'; "
+                              "it is used in file names)")
+        else:
+            return value
+        return ""
+
+    # ------------------------------------------------------------------ scalars
+    def integer(self, key: str, value: Any, low: int) -> int:
+        if isinstance(value, bool) or not isinstance(value, int) or value < low:
+            self.fail(key, f"{value!r} must be an integer >= {low}")
+            return low
+        return value
+
+    def positive(self, key: str, value: Any) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0 or math.isinf(value):
+            self.fail(key, f"{value!r} must be a positive number")
+            return 1.0
+        return float(value)
+
+    def choice(self, key: str, value: Any, choices: Sequence[str]) -> str:
+        if value not in choices:
+            self.fail(key, f"{value!r} must be one of {', '.join(map(repr, choices))}")
+            return choices[0]
+        return value
+
+    def text_value(self, key: str, value: Any) -> str:
+        if not isinstance(value, str):
+            self.fail(key, f"{value!r} must be a string")
+            return ""
+        return value
+
+    def targets(self, value: Any) -> tuple[float, ...]:
+        if not isinstance(value, list) or not value:
+            self.fail("targets", f"{value!r} must be a non-empty list of positive tolerances, e.g. [1e-1, 1e-3, 1e-6]")
+            return DEFAULT_TARGETS
+        out = tuple(self.positive(f"targets[{i}]", v) for i, v in enumerate(value))
+        if len(set(out)) != len(out):
+            self.fail("targets", f"{value!r} has repeated tolerances")
+        return out
+
+    # ------------------------------------------------------------------ tables
+    def stopping(self, key: str, value: Any) -> dict[str, Any]:
+        if not isinstance(value, dict):
+            self.fail(key, f"{value!r} must be a table of stopping rules ({', '.join(STOPPING_KEYS)})")
+            return {}
+        out: dict[str, Any] = {}
+        for k, v in value.items():
+            where = f"{key}.{k}"
+            if k not in STOPPING_KEYS:
+                self.fail(where, suggest(k, STOPPING_KEYS, "stopping rule"))
+            elif k in ("max_evals", "max_iter"):
+                out[k] = self.integer(where, v, low=1)
+            elif k in ("gtol", "max_time"):
+                out[k] = self.positive(where, v)
+            elif k == "target_gap":
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not v >= 0 or math.isinf(v):
+                    self.fail(where, f"{v!r} must be a number >= 0 (stop once f <= f* + target_gap)")
+                else:
+                    out[k] = float(v)
+            elif isinstance(v, bool) or not isinstance(v, (int, float)) or math.isnan(v):
+                self.fail(where, f"{v!r} must be a number (stop once f <= target)")
+            else:
+                out[k] = float(v)
+        if "target" in out and "target_gap" in out:
+            self.fail(key, "give target or target_gap, not both")
+        return out
+
+    def plugins(self, value: Any) -> tuple[str, ...]:
+        if not isinstance(value, list) or not all(isinstance(v, str) and v for v in value):
+            self.fail("plugins", f"{value!r} must be a list of module names or .py file paths")
+            self.plugins_ok = False
+            return ()
+        try:
+            resolved = resolve_plugins(value, Path(self.path).parent)
+            load_plugins(resolved)
+        except PluginError as exc:
+            self.fail("plugins", str(exc))
+            self.plugins_ok = False
+            return ()
+        return resolved
+
+    def entries(self, key: str, value: Any) -> tuple[Entry, ...]:
+        if value is None:
+            self.fail(key, f"missing: list the {key}, e.g. {key} = [{{ label = \"...\", spec = \"...\" }}]")
+            return ()
+        if not isinstance(value, list) or not value:
+            self.fail(key, f"{value!r} must be a non-empty list of {{label, spec}} tables or spec strings")
+            return ()
+        out: list[Entry] = []
+        for i, item in enumerate(value):
+            out.extend(self.entry(f"{key}[{i}]", item))
+        labels: dict[str, str] = {}
+        for e in out:
+            if e.label in labels:
+                self.fail(f"{e.key}.label", f"{e.label!r} is used twice (also by {labels[e.label]}); labels name runs "
+                                            "and must be unique")
+            labels.setdefault(e.label, e.key)
+        return tuple(out)
+
+    def entry(self, key: str, item: Any) -> list[Entry]:
+        if isinstance(item, str):
+            item = {"spec": item}
+        if not isinstance(item, dict):
+            self.fail(key, f"{item!r} must be a spec string or a table with label and spec")
+            return []
+        for k in item:
+            if k not in ENTRY_KEYS:
+                self.fail(f"{key}.{k}", suggest(k, ENTRY_KEYS, "key"))
+        spec = item.get("spec")
+        if not isinstance(spec, str) or not spec.strip():
+            self.fail(f"{key}.spec", f"{spec!r}: a non-empty spec string is required")
+            return []
+        label = item.get("label", spec)
+        if not isinstance(label, str) or not label.strip():
+            self.fail(f"{key}.label", f"{label!r} must be a non-empty string")
+            return []
+        tags = item.get("tags", {})
+        if not isinstance(tags, dict):
+            self.fail(f"{key}.tags", f"{tags!r} must be a table of scalars")
+            return []
+        stopping = item.get("stopping", {})
+        x0 = self.x0(f"{key}.x0", item.get("x0"))
+        grid = self.grid(f"{key}.grid", item.get("grid", {}))
+        out = []
+        for n, values in enumerate(grid):
+            where = key if len(grid) == 1 else f"{key} (grid point {n}: {_show(values)})"
+            expanded = self.substitute(where, {"label": label, "spec": spec, "stopping": stopping, "tags": tags}, values)
+            if expanded is None:
+                continue
+            all_tags = {**values, **expanded["tags"]}
+            for t, v in all_tags.items():
+                if not isinstance(v, (str, int, float, bool)):
+                    self.fail(f"{where}.tags.{t}", f"{v!r} must be a string, number or boolean")
+            out.append(Entry(expanded["label"], expanded["spec"], self.stopping(f"{where}.stopping", expanded["stopping"]),
+                             all_tags, where, x0))
+        return out
+
+    def x0(self, key: str, value: Any) -> tuple[Any, ...] | None:
+        if value is None:
+            return None
+        if key.startswith("algorithms"):
+            self.fail(key, "x0 belongs to a problem entry (every algorithm then starts there)")
+            return None
+        population = isinstance(value, list) and bool(value) and all(isinstance(v, list) for v in value)
+        rows = value if population else [value]
+        ok = all(isinstance(r, list) and r and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in r)
+                 for r in rows)
+        if not ok or len({len(r) for r in rows}) != 1:
+            self.fail(key, f"{value!r} must be a point (a list of numbers) or a population (a list of such lists)")
+            return None
+        if population:
+            return tuple(tuple(float(v) for v in r) for r in rows)
+        return tuple(float(v) for v in value)
+
+    def grid(self, key: str, value: Any) -> list[dict[str, Any]]:
+        """A table of lists gives every combination; a list of tables gives exactly those points."""
+        if isinstance(value, list) and value and all(isinstance(v, dict) and v for v in value):
+            if len({tuple(v) for v in value}) != 1:
+                self.fail(key, "every point of a grid list must set the same names")
+            return [dict(v) for v in value]
+        if not isinstance(value, dict) or not all(isinstance(v, list) and v for v in value.values()):
+            self.fail(key, f"{value!r} must be a table of non-empty lists (every combination), e.g. grid = "
+                           "{ step = [0.1, 0.5] }, or a list of tables (those points), e.g. grid = "
+                           "[{ k = 1, tol = 0.1 }, { k = 2, tol = 0.01 }]")
+            return [{}]
+        names = list(value)
+        return [dict(zip(names, combo)) for combo in itertools.product(*(value[n] for n in names))]
+
+    def substitute(self, where: str, parts: dict[str, Any], values: dict[str, Any]) -> dict[str, Any] | None:
+        """Fill ``{name}`` placeholders with grid values (an exact ``"{name}"`` keeps the value's type)."""
+        bad = False
+
+        def fill(text: str, key: str) -> Any:
+            nonlocal bad
+            if not values:  # no grid: braces are literal (a spec may hold a dict literal)
+                return text
+            exact = re.fullmatch(r"\{(\w+)\}", text)
+            if exact and exact.group(1) in values:
+                return values[exact.group(1)]
+            try:
+                return text.format_map(values)
+            except (KeyError, IndexError, ValueError) as exc:
+                self.fail(f"{where}.{key}", f"{text!r}: bad placeholder {exc} (grid names: "
+                                            f"{', '.join(values) or 'none'}; write {{{{ and }}}} for braces)")
+                bad = True
+                return None
+
+        out: dict[str, Any] = {}
+        for name in ("label", "spec"):
+            out[name] = fill(parts[name], name)
+        for name in ("stopping", "tags"):
+            table = parts[name]
+            if not isinstance(table, dict):
+                self.fail(f"{where}.{name}", f"{table!r} must be a table")
+                return None
+            out[name] = {k: fill(v, f"{name}.{k}") if isinstance(v, str) else v for k, v in table.items()}
+        if bad:
+            return None
+        if not isinstance(out["spec"], str) or not isinstance(out["label"], str):
+            self.fail(where, "label and spec must stay strings after grid substitution")
+            return None
+        return out
+
+    # ------------------------------------------------------------------ building
+    def build(self, algorithms: tuple[Entry, ...], problems: tuple[Entry, ...], stopping: dict[str, Any],
+              start: str) -> dict[str, float | None]:
+        """Build every chain and problem once; check the pairs that cannot run together."""
+        from ..chain import Chain
+        from ..registry import make_problem
+
+        chains = {}
+        for a in algorithms:
+            try:
+                chains[a.label] = Chain.from_spec(a.spec)
+            except Exception as exc:  # any plugin error is a study error, reported with its key
+                self.fail(f"{a.key}.spec", f"{a.spec!r}: {_why(exc)}")
+        built = {}
+        for p in problems:
+            try:
+                built[p.label] = make_problem(p.spec)
+            except Exception as exc:
+                self.fail(f"{p.key}.spec", f"{p.spec!r}: {_why(exc)}")
+        for p in problems:
+            if p.x0 is not None and p.label in built:
+                self.check_x0(p, built[p.label])
+            for a in algorithms:
+                if p.label in built and a.label in chains:
+                    self.check_pair(a, p, chains[a.label], built[p.label], {**stopping, **p.stopping, **a.stopping}, start)
+        return {label: problem.f_star for label, problem in built.items()}
+
+    def check_x0(self, p: Entry, problem: Any) -> None:
+        from ..algorithm import Start
+
+        try:
+            Start.of(p.x0, problem.lower, problem.upper, p.label)
+        except ValueError as exc:
+            self.fail(f"{p.key}.x0", str(exc))
+
+    def check_pair(self, a: Entry, p: Entry, chain: Any, problem: Any, stopping: dict[str, Any], start: str) -> None:
+        if "target_gap" in stopping and problem.f_star is None:
+            self.fail(f"{p.key}.spec", f"{p.spec!r} has no known f* (f_star), so stopping.target_gap cannot be used "
+                                       "with it; use stopping.target instead")
+        if p.x0 is not None:
+            return
+        first = chain.stages[0]
+        if start == "none" and first.needs_finite_bounds and not problem.has_finite_bounds:
+            self.fail(f"{a.key}.spec", f"{a.spec!r} starts with {first.name!r}, which needs finite bounds, but problem "
+                                       f"{p.label!r} has infinite ones; set start = \"uniform\" or bound the problem")
+
+
+def _show(values: dict[str, Any]) -> str:
+    return ", ".join(f"{k}={v!r}" for k, v in values.items())
+
+
+def _why(exc: BaseException) -> str:
+    text = str(exc) or type(exc).__name__
+    return text if isinstance(exc, OptframeError) else f"{type(exc).__name__}: {text}"
