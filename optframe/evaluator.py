@@ -341,16 +341,20 @@ class Evaluator:
 
     def _improve(self, x: np.ndarray, f: float, count: int) -> None:
         """A new best of the current scope, and perhaps of the whole run (scope_f >= best_f)."""
+        if self._record(x, f, count) and f <= self.target:
+            raise TargetReached(f"target f <= {self.target!r} reached")
+
+    def _record(self, x: np.ndarray, f: float, count: int) -> bool:
+        """Record a new scope best; returns whether it is also a new best of the run."""
         self.scope_f = f
         self.scope_x = x.copy()
         if f >= self.best_f:
-            return
+            return False
         self.best_f = f
         self.best_x = self.scope_x
         self._trace_nfev.append(count)
         self._trace_f.append(f)
-        if f <= self.target:
-            raise TargetReached(f"target f <= {self.target!r} reached")
+        return True
 
     def _record_batch(self, X: np.ndarray, values: np.ndarray, first_count: int) -> np.ndarray:
         """Update the best point from a batch whose first point was evaluation ``first_count + 1``."""
@@ -360,8 +364,19 @@ class Evaluator:
             values, i = self._nonfinite_batch(X, values, first_count)
             v = float(values[i])
         if v < self.scope_f:
+            if i and v < self.best_f:
+                self._improve_earlier(X[:i], values[:i], first_count)
             self._improve(X[i], v, first_count + i + 1)
         return values
+
+    def _improve_earlier(self, X: np.ndarray, values: np.ndarray, first_count: int) -> None:
+        """Record the points before a batch's best that already improved the run's best, in
+        evaluation order, so that first-hit counts (and so ERT and runtime ECDFs) are exact
+        for population methods too. The batch's best is recorded after them and raises the
+        target signal if any of them reached it."""
+        prior = np.minimum(self.best_f, np.concatenate(([math.inf], np.minimum.accumulate(values)[:-1])))
+        for j in np.flatnonzero(values < prior):
+            self._record(X[j], float(values[j]), first_count + int(j) + 1)
 
     def _nonfinite_batch(self, X: np.ndarray, values: np.ndarray, first_count: int) -> tuple[np.ndarray, int]:
         """Apply the policy to a batch holding NaN or -inf: keep its best finite point, then stop or go on."""

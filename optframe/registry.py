@@ -23,6 +23,7 @@ from typing import Any
 from .errors import ParameterError, RegistryError, UnknownNameError, suggest
 
 ALGORITHM_GROUP = "optframe.algorithms"
+RUNTIME = "python"  # the source of plugins registered at run time
 PROBLEM_GROUP = "optframe.problems"
 
 
@@ -50,7 +51,7 @@ class Registry:
         self._entries: dict[str, Entry] = {}
         self._loaded = False
 
-    def add(self, name: str, obj: Any, source: str = "python") -> None:
+    def add(self, name: str, obj: Any, source: str = RUNTIME) -> None:
         """Register ``obj`` under ``name``; refuses a name that is taken."""
         self._load()
         self._add(name, obj, source)
@@ -80,10 +81,14 @@ class Registry:
         return name in self._entries
 
     def reload(self) -> None:
-        """Forget everything and read the entry points again."""
+        """Read the entry points again (e.g. after installing a plugin package); plugins
+        registered at run time with :meth:`add` are kept."""
+        runtime = [e for e in self._entries.values() if e.source == RUNTIME]
         self._entries.clear()
         self._loaded = False
         self._load()
+        for entry in runtime:
+            self._add(entry.name, entry.obj, entry.source)
 
     def _add(self, name: str, obj: Any, source: str) -> None:
         if name in self._entries:

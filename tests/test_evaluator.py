@@ -279,3 +279,23 @@ def test_per_variable_bounds_are_checked_in_batches():
         ev.batch(np.array([[0.5, 4.0], [2.0, 0.0]]))
     with pytest.raises(OutOfBoundsError):
         ev.batch(np.array([[np.nan, 0.0]]))
+
+
+def test_trace_records_every_improvement_inside_a_batch(sphere):
+    problem, _ = sphere
+    ev = Evaluator(problem)
+    ev(np.zeros(3))  # f = 0.14
+    X = np.array([SHIFT + 0.3, SHIFT + 0.2, SHIFT + 0.25, SHIFT + 0.1, SHIFT])
+    ev.batch(X)
+    np.testing.assert_array_equal(ev.trace[:, 0], [1, 3, 5, 6])
+    np.testing.assert_allclose(ev.trace[1:, 1], [0.12, 0.03, 0.0])
+
+
+def test_target_inside_a_batch_is_hit_at_the_exact_count(sphere):
+    problem, _ = sphere
+    ev = Evaluator(problem, target=0.05)
+    with pytest.raises(TargetReached):
+        ev.batch(np.array([SHIFT + 0.3, SHIFT + 0.1, SHIFT]))
+    # the first hit (evaluation 2) is in the trace; the batch's best is still kept
+    np.testing.assert_array_equal(ev.trace[:, 0], [1, 2, 3])
+    assert ev.best_f == 0.0

@@ -139,3 +139,12 @@ def test_spec_parser():
     assert parse_chain("scipy:de(bounds=(1, -2.5), flag=True, none=None)") == [
         StageSpec("scipy:de", {"bounds": (1, -2.5), "flag": True, "none": None})]
     assert parse_chain("em-mdfp") == [StageSpec("em-mdfp")]
+
+
+def test_reload_keeps_plugins_registered_at_run_time():
+    optframe.register_algorithm("test-kept", optframe.Alias("random_search", "kept"))
+    try:
+        algorithms.reload()
+        assert "test-kept" in algorithms.names()
+    finally:
+        algorithms.remove("test-kept")
