@@ -13,8 +13,10 @@ from .problem import Problem, as_problem
 from .result import Result, Stopping
 from .seeding import SeedLike
 
-#: The method used when none is given.
-DEFAULT_METHOD = "random_search"
+#: The method used when none is given: a global stage (the paper's EM) that hands its
+#: population to a quasi-Newton refiner with a line search (BFGS). Plain EM-MDFP ("em-mdfp")
+#: depends on its random fixed step; BFGS is the more robust default refiner.
+DEFAULT_METHOD = "em>bfgs"
 #: The evaluation budget used when none is given.
 DEFAULT_MAX_EVALS = 10_000
 

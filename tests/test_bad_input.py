@@ -107,7 +107,7 @@ def test_bad_stopping_rules():
 
 def test_never_ending_run_is_refused():
     with pytest.raises(ParameterError, match="never stops by itself"):
-        optframe.minimize(sphere, [(0, 1)], max_evals=None)
+        optframe.minimize(sphere, [(0, 1)], method="random_search", max_evals=None)
 
 
 def test_bad_seed():

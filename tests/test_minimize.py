@@ -8,13 +8,15 @@ from scipy.optimize import Bounds
 
 import optframe
 
+RS = "random_search"
+
 
 def sphere(x):
     return float(np.dot(x - 0.25, x - 0.25))
 
 
 def test_scalar_callable():
-    res = optframe.minimize(sphere, [(-1, 1)] * 2, seed=0, max_evals=2000)
+    res = optframe.minimize(sphere, [(-1, 1)] * 2, method=RS, seed=0, max_evals=2000)
     assert res.nfev == 2000 and res.stop_reason == "budget"
     assert res.fun < 1e-2
     assert res.fun == sphere(res.x)
@@ -28,32 +30,32 @@ def test_vectorised_callable_and_scipy_bounds():
         calls.append(X.shape)
         return ((X - 0.25) ** 2).sum(axis=1)
 
-    res = optframe.minimize(batch, Bounds([-1, -1], [1, 1]), vectorized=True, seed=0, max_evals=500, batch=50)
+    res = optframe.minimize(batch, Bounds([-1, -1], [1, 1]), vectorized=True, method=RS, seed=0, max_evals=500, batch=50)
     assert all(shape[0] == 50 for shape in calls) and res.nfev == 500
 
 
 def test_same_seed_same_result():
-    a = optframe.minimize(sphere, [(-1, 1)] * 2, seed=11, max_evals=300)
-    b = optframe.minimize(sphere, [(-1, 1)] * 2, seed=11, max_evals=300)
-    c = optframe.minimize(sphere, [(-1, 1)] * 2, seed=12, max_evals=300)
+    a = optframe.minimize(sphere, [(-1, 1)] * 2, method=RS, seed=11, max_evals=300)
+    b = optframe.minimize(sphere, [(-1, 1)] * 2, method=RS, seed=11, max_evals=300)
+    c = optframe.minimize(sphere, [(-1, 1)] * 2, method=RS, seed=12, max_evals=300)
     np.testing.assert_array_equal(a.x, b.x)
     assert not np.array_equal(a.x, c.x)
 
 
 def test_generator_and_seed_sequence_are_accepted():
     rng = np.random.default_rng(5)
-    res = optframe.minimize(sphere, [(-1, 1)] * 2, seed=rng, max_evals=100)
+    res = optframe.minimize(sphere, [(-1, 1)] * 2, method=RS, seed=rng, max_evals=100)
     assert res.nfev == 100
-    res2 = optframe.minimize(sphere, [(-1, 1)] * 2, seed=np.random.SeedSequence(5), max_evals=100)
+    res2 = optframe.minimize(sphere, [(-1, 1)] * 2, method=RS, seed=np.random.SeedSequence(5), max_evals=100)
     assert res2.nfev == 100
 
 
 def test_problem_object_with_known_optimum_is_judged():
     problem = optframe.FunctionProblem(sphere, [(-1, 1)] * 2, f_star=0.0, name="quad")
-    res = optframe.minimize(problem, seed=0, max_evals=50, target=10.0)
+    res = optframe.minimize(problem, method=RS, seed=0, max_evals=50, target=10.0)
     assert res.stop_reason == "target"
     assert res.success is False  # the target stopped it, but f is not within 1e-6 of f*
-    res = optframe.minimize(problem, seed=0, max_evals=50, target=10.0, success_atol=10.0)
+    res = optframe.minimize(problem, method=RS, seed=0, max_evals=50, target=10.0, success_atol=10.0)
     assert res.success is True
 
 
@@ -69,7 +71,7 @@ def test_registry_name(monkeypatch):
 
     optframe.register_problem("test:quad", Quad)
     try:
-        res = optframe.minimize("test:quad(n=3)", seed=0, max_evals=100)
+        res = optframe.minimize("test:quad(n=3)", method=RS, seed=0, max_evals=100)
         assert res.problem == "quad(3)" and res.x.shape == (3,)
         with pytest.raises(optframe.UnknownNameError, match="unknown parameter 'nn'; did you mean 'n'"):
             optframe.make_problem("test:quad(nn=3)")
@@ -79,15 +81,15 @@ def test_registry_name(monkeypatch):
 
 def test_callback_sees_iterations_and_can_stop():
     seen = []
-    res = optframe.minimize(sphere, [(-1, 1)] * 2, seed=0, max_evals=10_000,
+    res = optframe.minimize(sphere, [(-1, 1)] * 2, method=RS, seed=0, max_evals=10_000,
                             callback=lambda info: seen.append(info.nit) or info.nit == 3)
     assert seen == [1, 2, 3] and res.stop_reason == "callback" and res.nit == 3
 
 
 def test_max_iter_and_time():
-    res = optframe.minimize(sphere, [(-1, 1)] * 2, seed=0, max_evals=None, max_iter=4)
+    res = optframe.minimize(sphere, [(-1, 1)] * 2, method=RS, seed=0, max_evals=None, max_iter=4)
     assert res.nit == 4 and res.stop_reason == "max_iter" and res.nfev == 400
-    res = optframe.minimize(sphere, [(-1, 1)] * 2, seed=0, max_evals=None, max_time=0.05)
+    res = optframe.minimize(sphere, [(-1, 1)] * 2, method=RS, seed=0, max_evals=None, max_time=0.05)
     assert res.stop_reason == "time"
 
 
@@ -129,7 +131,15 @@ def test_multistart_stage_refines_the_top_points():
 def test_result_to_dict_is_plain_data():
     import json
 
-    res = optframe.minimize(sphere, [(-1, 1)] * 2, seed=0, max_evals=20)
+    res = optframe.minimize(sphere, [(-1, 1)] * 2, method=RS, seed=0, max_evals=20)
     d = res.to_dict()
     json.dumps(d)
     assert d["nfev"] == 20 and isinstance(d["x"], list)
+
+
+def test_default_method_is_a_global_local_hybrid():
+    res = optframe.minimize(lambda x: float(np.dot(x - 0.25, x - 0.25)), [(-1, 1)] * 2, seed=0)
+    from optframe.minimize import DEFAULT_METHOD
+
+    assert res.method == DEFAULT_METHOD
+    assert len(res.stages) == 2 and res.fun < 1e-10

@@ -100,9 +100,10 @@ class IKResult:
 
 def format_solution(number: int, s: IKSolution) -> str:
     angles = " ".join(f"{v:10.4f}" for v in s.q_deg)
-    limits = "inside limits" if s.inside_limits else "OUTSIDE limits"
+    # With released limits the problem's bounds are wider than the arm's joint limits: say both.
+    limits = "inside the bounds" if s.inside_limits else "OUTSIDE the bounds"
     arm_limits = "" if s.within_arm_limits == s.inside_limits else (
-        ", within the arm's limits" if s.within_arm_limits else ", outside the arm's limits")
+        " and the arm's joint limits" if s.within_arm_limits else " but outside the arm's joint limits")
     return (f"{number:3d}  [{angles}] deg  pos err {s.position_error:.2e} m  rot err {s.rotation_error:.2e} rad  "
             f"{limits}{arm_limits}")
 
