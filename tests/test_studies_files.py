@@ -76,7 +76,10 @@ def test_run_keys_and_seeds_are_stable(tmp_path):
     # the run's stream is SeedSequence(seed, key): the first batch of random search comes from it
     rng = np.random.default_rng(seed_sequence(11, ("tiny", "rs", "sphere2", 0)))
     first = -1 + 2 * rng.random((20, 2))
-    assert rec["trace_f"][0] == pytest.approx(((first - 0.3) ** 2).sum(axis=1).min(), rel=0, abs=0)
+    values = ((first - 0.3) ** 2).sum(axis=1)
+    assert rec["trace_f"][0] == values[0]  # the trace starts at the first evaluation
+    in_first_batch = [f for n, f in zip(rec["trace_nfev"], rec["trace_f"]) if n <= 20]
+    assert in_first_batch[-1] == values.min()
     again = execute_run(task)
     assert (again["x"], again["fun"], again["trace_f"]) == (rec["x"], rec["fun"], rec["trace_f"])
 

@@ -171,7 +171,7 @@ def make_target(
         T = np.array(pose, dtype=float)
         if T.shape != (4, 4):
             hint = " (for joint values pass {'joints': q} or make_target(joints=q, arm=arm))" if T.ndim == 1 else ""
-        raise ShapeError(f"pose must be 4x4, got shape {T.shape}{hint}")
+            raise ShapeError(f"pose must be 4x4, got shape {T.shape}{hint}")
         if np.abs(T[3] - _LAST_ROW).max() > 1e-12:
             raise ValueError(f"pose's last row must be [0, 0, 0, 1], got {T[3].tolist()}")
         R, dev = nearest_rotation(T[:3, :3], max_deviation=max_deviation, what="pose rotation")
