@@ -173,7 +173,7 @@ def charges(f: np.ndarray, n: int, best: int | None = None) -> np.ndarray:
         diff = np.where(finite, diff, np.inf)
     if total <= 0.0:
         return np.where(np.isfinite(diff), 1.0, 0.0)
-    return np.exp(diff * (-n / total))
+    return np.exp(-n * (diff / total))  # diff / total <= 1: no overflow when total is tiny
 
 
 def total_force(X: np.ndarray, f: np.ndarray, q: np.ndarray) -> np.ndarray:

@@ -267,3 +267,12 @@ def test_em_needs_finite_bounds():
     problem = optframe.FunctionProblem(lambda X: (X ** 2).sum(1), [(-1, None)], vectorized=True)
     with pytest.raises(optframe.BoundsError):
         optframe.make_algorithm("em").run(problem, seed=0)
+
+
+def test_charges_stay_finite_on_a_plateau_with_a_denormal_spread():
+    from optframe.algorithms.em import charges
+
+    f = np.zeros(10)
+    f[3] = 5e-324  # the smallest denormal: -n / total would overflow to -inf and 0 * -inf is NaN
+    q = charges(f, 2)
+    assert np.all(np.isfinite(q)) and q.max() == 1.0
