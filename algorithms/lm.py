@@ -88,7 +88,7 @@ class LevenbergMarquardt(Algorithm):
             pg = float(np.max(np.abs(G[free]), initial=0.0))
             if pg <= gtol:
                 return Outcome("gtol", f"projected ||grad f||_inf = {pg:.3g}")
-            if f <= p.ftol:
+            if p.ftol > 0 and f <= p.ftol:  # ftol = 0 is off (f may be negative on non-least-squares problems)
                 return Outcome("converged", f"f = {f:.3g}")
             y = self._trial(evaluator, x, H, G, mu, periodic, free)
             it += 1

@@ -79,7 +79,7 @@ def test_em_bfgs_solves_table3_functions_in_29_of_30_seeds(name, iterations):
 
 
 def test_em_mdfp_table3_protocol_runs_on_every_function():
-    """A smoke test of the study's protocol (the numbers are in studies/paper_tables_2_3.py)."""
+    """A smoke test of the study's protocol (the full protocol is the study studies/paper/table3.toml)."""
     for name, iterations in TABLE3:
         lam = {"hedar:michalewicz(n=2)": "(step=0.05)", "hedar:michalewicz(n=5)": "(step=0.008)"}.get(name, "")
         chain = optframe.make_algorithm(f"em(m=10, max_iter={iterations})>mdfp{lam}")

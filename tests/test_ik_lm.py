@@ -135,3 +135,8 @@ def test_evaluator_residuals_non_finite_ends_the_run():
     res = optframe.Chain.from_spec("lm").run(NaNResiduals(), x0=[0.9, 0.0], seed=0,
                                              stopping=Stopping(max_evals=50))
     assert res.stop_reason == "nonfinite"
+
+
+def test_lm_ftol_zero_is_off_for_negative_objectives():
+    res = optframe.minimize("hedar:trid(n=6)", method="lm", seed=0, max_evals=5000)
+    assert res.fun == pytest.approx(-50.0, abs=1e-6)

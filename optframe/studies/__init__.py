@@ -13,11 +13,11 @@ from typing import Any
 from .plugins import PluginError, load_plugins
 from .runner import RunnerError, RunTask, StudyRun, execute_run, expand, run_study
 from .store import Store, StoreError, StudyChangedError
-from .study import Entry, Study, StudyError, load_study, parse_study
+from .study import Entry, Study, StudyError, Suite, load_study, parse_study
 
 __all__ = [
     "Entry", "PluginError", "Report", "RunTask", "RunnerError", "Store", "StoreError", "Study", "StudyChangedError",
-    "StudyError", "StudyRun", "execute_run", "expand", "load_plugins", "load_runs", "load_study", "load_traces",
+    "StudyError", "StudyRun", "Suite", "execute_run", "expand", "load_plugins", "load_runs", "load_study", "load_traces",
     "parse_study", "report", "run_study", "summary_table",
 ]
 

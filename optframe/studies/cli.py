@@ -12,6 +12,7 @@ import json
 import os
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 from ..errors import OptframeError
@@ -36,8 +37,9 @@ def _help(parser: argparse.ArgumentParser) -> int:
 
 
 def _add_run(sub: Any) -> None:
-    p = sub.add_parser("run", help="run a study (resumes: stored runs are skipped)")
-    p.add_argument("file", help="study file (TOML)")
+    p = sub.add_parser("run", help="run a study or a suite of studies (resumes: stored runs are skipped), then "
+                                   "print the tables the study file names in report.print")
+    p.add_argument("file", help="study file (TOML), or a suite file (include = [...])")
     p.add_argument("--executor", choices=["serial", "process", "dask"], default="process",
                    help="where runs execute (default: process)")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: the number of cores)")
@@ -50,7 +52,13 @@ def _add_run(sub: Any) -> None:
     bar.add_argument("--progress", dest="progress", action="store_true", default=None,
                      help="show the progress bar even when stderr is not a terminal")
     bar.add_argument("--no-progress", dest="progress", action="store_false", help="hide the progress bar")
-    p.add_argument("--report", action="store_true", help="print the report (markdown) when done")
+    p.add_argument("--repetitions", type=int, default=None, metavar="N",
+                   help="override the study's repetitions (every study's, for a suite); the default store is "
+                        "then results/<name>-r<N>.sqlite")
+    tables = p.add_mutually_exclusive_group()
+    tables.add_argument("--report", action="store_true", help="print the whole report (markdown) when done")
+    tables.add_argument("--no-tables", action="store_true", help="print no tables when done (default: the tables "
+                                                                  "the study file names in report.print)")
     p.set_defaults(func=cmd_run)
 
 
@@ -65,6 +73,8 @@ def _add_report(sub: Any) -> None:
     p.add_argument("--plots", default=None, metavar="DIR", help="write PNG plots to DIR")
     p.add_argument("--targets", type=float, nargs="+", default=None,
                    help="success tolerances on |f - f*| (default: the study's targets)")
+    p.add_argument("--printed", action="store_true",
+                   help="only the tables the study files name in report.print (what `study run` prints)")
     p.set_defaults(func=cmd_report)
 
 
@@ -78,7 +88,8 @@ def _add_list(sub: Any) -> None:
 
 def _add_check(sub: Any) -> None:
     p = sub.add_parser("check", help="validate a study file (builds every algorithm and problem) without running")
-    p.add_argument("file", help="study file (TOML)")
+    p.add_argument("file", help="study file (TOML), or a suite file")
+    p.add_argument("--repetitions", type=int, default=None, metavar="N", help="as for run")
     p.set_defaults(func=cmd_check)
 
 
@@ -88,21 +99,32 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .runner import run_study
     from .study import load_study
 
-    study = load_study(args.file)
+    study = load_study(args.file, repetitions=args.repetitions)
     outcome = run_study(study, executor=args.executor, workers=args.workers, address=args.address,
                         store=args.store, fresh=args.fresh, retry_failed=args.retry_failed, progress=args.progress)
     print(outcome, file=sys.stderr)
+    if args.no_tables:
+        return 0
+    rep = report(args.file, store=outcome.store)
     if args.report:
-        print_report(report(outcome.store, study=study.name))
+        print_report(rep)
+    else:
+        sys.stdout.write(rep.printed_markdown())
     return 0
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from .reports import print_report, report, resolve
+    from .reports import print_report, report
 
-    store, study = resolve(args.source, args.study, args.store)
-    rep = report(store, study=study, targets=args.targets, plots=args.plots)
-    print_report(rep, args.format, args.output)
+    rep = report(args.source, study=args.study, store=args.store, targets=args.targets, plots=args.plots)
+    if args.printed:
+        text = rep.printed_markdown()
+        if args.output:
+            Path(args.output).write_text(text, encoding="utf-8")
+        else:
+            sys.stdout.write(text)
+    else:
+        print_report(rep, args.format, args.output)
     if args.output:
         print(f"wrote {args.output}", file=sys.stderr)
     for path in rep.plots:
@@ -140,13 +162,26 @@ def _counts(db: Any, study: str) -> dict[tuple[str, str], tuple[int, int]]:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    from .study import load_study
+    from .study import Suite, load_study
 
-    study = load_study(args.file)
-    print(f"{args.file}: study {study.name!r} is valid: {len(study.algorithms)} algorithms x "
-          f"{len(study.problems)} problems x {study.repetitions} repetitions = {study.n_runs} runs; "
-          f"store {study.default_store}")
+    study = load_study(args.file, repetitions=args.repetitions)
+    if isinstance(study, Suite):
+        print(f"{args.file}: suite {study.name!r} is valid: {len(study.studies)} studies, {study.n_runs} runs; "
+              f"store {study.default_store}")
+        for s in study.studies:
+            print(f"  {s.path}: study {s.name!r}: {_shape(s)}")
+        return 0
+    print(f"{args.file}: study {study.name!r} is valid: {_shape(study)}; store {study.default_store}")
     return 0
+
+
+def _shape(study: Any) -> str:
+    pairs = len(study.pairs())
+    full = len(study.algorithms) * len(study.problems)
+    shape = f"{len(study.algorithms)} algorithms x {len(study.problems)} problems"
+    if pairs != full:
+        shape += f" ({pairs} pairs)"
+    return f"{shape} x {study.repetitions} repetitions = {study.n_runs} runs"
 
 
 # ---------------------------------------------------------------------- standalone

@@ -34,6 +34,13 @@ from .store import KEY
 
 _FLOOR = 1e-16  # errors below this are drawn at it (log axes cannot show 0)
 _COLS = 3
+_DASHES = ("-", "--", "-.", ":")  # after every 10 colours the next line style, so no two lines look alike
+_LEGEND_INSIDE = 8  # more algorithms than this: the ECDF's legend goes beside the axes, off the curves
+
+
+def _style(i: int) -> dict[str, str]:
+    """The i-th algorithm's colour and line style: matplotlib's 10 colours, then again dashed, ..."""
+    return {"color": f"C{i % 10}", "linestyle": _DASHES[(i // 10) % len(_DASHES)]}
 
 
 def _figure(n_panels: int = 1, width: float = 4.8, height: float = 3.6) -> tuple[Any, list[Any]]:
@@ -116,13 +123,14 @@ def _ylabel(runs: pd.DataFrame) -> str:
 
 def plot_convergence(runs: pd.DataFrame, traces: pd.DataFrame, path: Path) -> bool:
     problems = list(dict.fromkeys(runs["problem"]))
+    styles = {a: _style(i) for i, a in enumerate(dict.fromkeys(runs["algorithm"]))}  # one look in every panel
     fig, axes = _figure(len(problems))
     for ax, prob in zip(axes, problems):
         sub = runs[runs["problem"] == prob]
         grid, ref = _grid(sub), _reference(sub)
         for algo, g in sub.groupby("algorithm", sort=False):
             med, lo, hi = _band(_curves(g, traces, grid, ref))
-            line, = ax.step(grid, med, where="post", label=f"{algo} ({len(g)})")
+            line, = ax.step(grid, med, where="post", label=f"{algo} ({len(g)})", **styles[algo])
             ax.fill_between(grid, lo, hi, step="post", alpha=0.2, color=line.get_color(), linewidth=0)
         ax.set(xscale="log", yscale="log", title=prob, xlabel="function evaluations", ylabel=_ylabel(sub))
         ax.legend(fontsize="small")
@@ -132,26 +140,29 @@ def plot_convergence(runs: pd.DataFrame, traces: pd.DataFrame, path: Path) -> bo
 
 
 def plot_ecdf(runs: pd.DataFrame, traces: pd.DataFrame, targets: Sequence[float], path: Path) -> bool:
-    fig, (ax,) = _figure(1, 6.4, 4.4)
     known = runs[runs["f_star"].notna()]
+    beside = known["algorithm"].nunique() > _LEGEND_INSIDE
+    fig, (ax,) = _figure(1, 8.4 if beside else 6.4, 4.4)
     if known.empty:
         ax.text(0.5, 0.5, "no problem has a known f*", ha="center", transform=ax.transAxes)
     hits = first_hits(known, traces, targets)
-    for algo, g in known.groupby("algorithm", sort=False):
+    for i, (algo, g) in enumerate(known.groupby("algorithm", sort=False)):
         x, w = _ecdf_points(g, hits, targets)
         order = np.argsort(x, kind="stable")
         x, y = x[order], np.cumsum(w[order])
         finite = np.isfinite(x)
         budget = float((g["nfev"] / g["n"]).max())
         top = y[finite][-1] if finite.any() else 0.0
-        line, = ax.step(np.r_[0.5, x[finite], budget], np.r_[0.0, y[finite], top], where="post", label=algo)
+        line, = ax.step(np.r_[0.5, x[finite], budget], np.r_[0.0, y[finite], top], where="post", label=algo,
+                        **_style(i))
         ax.plot([budget], [top], "x", color=line.get_color())  # COCO's mark of the largest budget
     ax.set(xscale="log", ylim=(-0.02, 1.02), xlabel="function evaluations / dimension",
            ylabel="fraction of (problem, target) pairs",
            title=f"Runtime ECDF, targets |f - f*| <= {', '.join(f'{t:g}' for t in targets)}")
     ax.grid(alpha=0.3)
     if len(known):
-        ax.legend(fontsize="small", loc="upper left")
+        where = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0)} if beside else {"loc": "upper left"}
+        ax.legend(fontsize="small", **where)
     fig.savefig(path, dpi=100)
     return True
 

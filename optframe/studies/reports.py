@@ -13,6 +13,10 @@ listed with their error):
     of runs that reached it; infinite when none did. NaN when ``f*`` is unknown.
 ``f best/mean/median/std``, ``nfev``, ``njev``, ``time``
     over the runs (means for the counts and the time in seconds).
+
+A study's own tables (its ``[report]`` section, :mod:`optframe.studies.tables`) come first in
+the markdown report; :meth:`Report.printed_markdown` renders the tables a study asks
+``optframe study run`` to print.
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ import pandas as pd
 
 from .store import KEY, Store, StoreError, decode
 from .study import DEFAULT_TARGETS, tomllib
+from .tables import BuiltTable, TableSpecError, build_table, parse_report
 
 FORMATS = ("markdown", "csv", "latex", "parquet")
 GROUP = ["study", "problem", "algorithm"]
@@ -162,6 +167,8 @@ class Report:
     studies: list[dict[str, Any]]
     targets: dict[str, tuple[float, ...]]
     plots: list[Path] = field(default_factory=list)
+    custom: dict[str, list[BuiltTable]] = field(default_factory=dict)  # each study's own tables
+    printed: dict[str, tuple[str, ...]] = field(default_factory=dict)  # what `study run` prints
 
     def results(self) -> pd.DataFrame:
         cols = ["runs", "failed", "success", "f best", "f mean", "f median", "f std", "nfev", "njev", "time"]
@@ -172,19 +179,51 @@ class Report:
         sub = self.table.xs(study, level="study", drop_level=True) if len(self.table) else self.table
         return sub[[*[f"succ {x:g}" for x in t], *[f"ERT {x:g}" for x in t]]]
 
+    def _has_runs(self, name: str) -> bool:
+        return len(self.table) > 0 and name in self.table.index.get_level_values("study")
+
+    def _builtin(self, name: str, table: str) -> str:
+        if table == "results":
+            res = self.results().xs(name, level="study")
+            text = res.reset_index().to_markdown(index=False, floatfmt=".4g")
+            return "### Results (runs without error)\n\n" + text + "\n"
+        return ("### Targets: success rate and ERT (evaluations) for |f - f*| <= t\n\n"
+                + self.target_table(name).reset_index().to_markdown(index=False, floatfmt=".4g") + "\n")
+
+    def _heading(self, info: dict[str, Any]) -> list[str]:
+        return [f"## Study `{info['name']}`\n",
+                f"{info['done']} of {info['n_runs']} runs stored, {info['failed']} failed; store `{self.store}`.\n"]
+
+    def printed_markdown(self) -> str:
+        """The tables each study asks ``optframe study run`` to print (its ``report.print``)."""
+        out = []
+        for info in self.studies:
+            name = info["name"]
+            wanted = self.printed.get(name, ())
+            if not wanted:
+                continue
+            out.extend(self._heading(info))
+            if not self._has_runs(name):
+                continue
+            custom = {t.spec.name: t for t in self.custom.get(name, [])}
+            for table in wanted:
+                out.append(custom[table].to_markdown() if table in custom else self._builtin(name, table))
+            errs = self.errors[self.errors["study"] == name]
+            if len(errs):
+                out.append(f"{len(errs)} runs failed; see `optframe study report` for their errors.\n")
+        return "\n".join(out).rstrip() + "\n" if out else ""
+
     def to_markdown(self) -> str:
         out = []
         for info in self.studies:
             name = info["name"]
-            out.append(f"## Study `{name}`\n")
-            out.append(f"{info['done']} of {info['n_runs']} runs stored, {info['failed']} failed; store `{self.store}`.\n")
-            if name not in self.table.index.get_level_values("study"):
+            out.extend(self._heading(info))
+            if not self._has_runs(name):
                 continue
-            res = self.results().xs(name, level="study")
-            out.append("### Results (runs without error)\n")
-            out.append(res.reset_index().to_markdown(index=False, floatfmt=".4g") + "\n")
-            out.append("### Targets: success rate and ERT (evaluations) for |f - f*| <= t\n")
-            out.append(self.target_table(name).reset_index().to_markdown(index=False, floatfmt=".4g") + "\n")
+            for table in self.custom.get(name, []):
+                out.append(table.to_markdown())
+            out.append(self._builtin(name, "results"))
+            out.append(self._builtin(name, "targets"))
             errs = self.errors[self.errors["study"] == name]
             if len(errs):
                 out.append(f"### Failed runs ({len(errs)})\n")
@@ -249,14 +288,21 @@ def report(source: str | Path, *, study: str | None = None, targets: Sequence[fl
     ``study`` picks one study of a store holding several; ``targets`` overrides the tolerances
     stored with each study.
     """
+    suite = suite_studies(source)
     store, study = resolve(source, study, store)
     with Store(store, create=False) as db:
         infos = [s for s in db.studies() if study is None or s["name"] == study]
         if study is not None and not infos:
             names = ", ".join(s["name"] for s in db.studies()) or "none"
             raise ReportError(f"{store} holds no study {study!r} (studies: {names})")
+        if suite is not None and study is None:  # a suite's studies, in the suite's order
+            by_name = {s["name"]: s for s in infos}
+            infos = [by_name[n] for n in suite if n in by_name]
         runs, traces = load_runs(db, study), load_traces(db, study)
         per_study = {s["name"]: _targets(db, s["name"], targets) for s in infos}
+        current = file_report_sections(source)  # a study file's [report] beats the stored copy
+        specs = {s["name"]: _report_spec(db, s["name"], current) for s in infos}
+    runs = runs[runs["study"].isin(list(per_study))] if len(runs) else runs
     order = {s["name"]: (s["algorithms"], s["problems"]) for s in infos}
     runs = _ordered(runs, order) if len(runs) else runs  # tables and plots in the study file's order
     tables = [summary_table(runs[runs["study"] == name], traces[traces["study"] == name], t, order)
@@ -264,11 +310,66 @@ def report(source: str | Path, *, study: str | None = None, targets: Sequence[fl
     table = pd.concat(tables) if tables else summary_table(runs, traces, DEFAULT_TARGETS)
     errors = runs.loc[runs["failed"], [*KEY, "error_type", "error_message"]].reset_index(drop=True)
     rep = Report(Path(store), table, errors, infos, per_study)
+    for name, spec in specs.items():
+        rep.custom[name] = _custom_tables(runs[runs["study"] == name], spec, name)
+        rep.printed[name] = spec.printed
     if plots is not None:
         from .plots import write_plots
 
         rep.plots = write_plots(runs, traces, per_study, Path(plots))
     return rep
+
+
+def _report_spec(db: Store, name: str, current: dict[str, Any]) -> Any:
+    info = db.study_info(name) or {}
+    section = current[name] if name in current else info.get("data", {}).get("report")
+    try:
+        return parse_report(section)
+    except TableSpecError as exc:
+        raise ReportError(f"study {name!r}: {exc}") from None
+
+
+def _toml(path: Path) -> dict[str, Any] | None:
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return None
+
+
+def file_report_sections(source: str | Path, _seen: tuple[Path, ...] = ()) -> dict[str, Any]:
+    """``{study name: its [report] section}`` read from a study or suite file (empty for a store):
+    a report edited after the runs needs no new run (the section is not part of the study's hash)."""
+    path = Path(source)
+    data = _toml(path) if path.suffix == ".toml" else None
+    if data is None or path.resolve() in _seen:
+        return {}
+    if "include" not in data:
+        return {data["name"]: data.get("report")} if isinstance(data.get("name"), str) else {}
+    out: dict[str, Any] = {}
+    for rel in data.get("include") or []:
+        out.update(file_report_sections(path.parent / str(rel), _seen + (path.resolve(),)))
+    return out
+
+
+def _custom_tables(runs: pd.DataFrame, spec: Any, name: str) -> list[BuiltTable]:
+    from ..registry import make_problem
+
+    out = []
+    for t in spec.tables:
+        try:
+            out.append(build_table(runs, t, make_problem))
+        except TableSpecError as exc:
+            raise ReportError(f"study {name!r}, table {t.name!r}: {exc}") from None
+    return out
+
+
+def suite_studies(source: str | Path) -> list[str] | None:
+    """The study names of a suite file (``include``), in order; None for anything else."""
+    path = Path(source)
+    data = _toml(path) if path.suffix == ".toml" else None
+    if data is None or "include" not in data:
+        return None
+    return list(file_report_sections(path))
 
 
 def resolve(store_or_file: str | Path, study: str | None = None, store: str | Path | None = None) -> tuple[Path, str | None]:
@@ -277,14 +378,18 @@ def resolve(store_or_file: str | Path, study: str | None = None, store: str | Pa
     if path.suffix == ".toml":
         try:
             with open(path, "rb") as fh:
-                name = tomllib.load(fh).get("name")
+                data = tomllib.load(fh)
+            name = data.get("name")
         except FileNotFoundError:
             raise ReportError(f"{path}: no such study file") from None
         except tomllib.TOMLDecodeError as exc:
             raise ReportError(f"{path}: invalid TOML: {exc}") from None
         if not isinstance(name, str):
             raise ReportError(f"{path}: the study file has no name")
-        return Path(store) if store else Path("results") / f"{name}.sqlite", study or name
+        default = Path("results") / f"{name}.sqlite"
+        if "include" in data:  # a suite: its studies share its store
+            return Path(store) if store else default, study
+        return Path(store) if store else default, study or name
     return path, study
 
 

@@ -41,7 +41,7 @@ from ..errors import OptframeError
 from .plugins import load_plugins
 from .progress import Progress
 from .store import Store
-from .study import Study, load_study
+from .study import Study, Suite, load_study
 
 EXECUTORS = ("serial", "process", "dask")
 _WINDOW_PER_WORKER = 4  # chunks in flight per worker: enough to hide latency, bounded memory
@@ -99,14 +99,13 @@ class StudyRun:
 def expand(study: Study) -> list[RunTask]:
     """Every run of ``study``, problem-major (the order does not affect any result)."""
     tasks = []
-    for p in study.problems:
-        for a in study.algorithms:
-            stopping = tuple(sorted(study.stopping_for(a, p).items()))
-            tags = tuple({**p.tags, **a.tags}.items())
-            for rep in range(study.repetitions):
-                tasks.append(RunTask(study.name, a.label, p.label, rep, a.spec, p.spec, study.seed, stopping, tags,
-                                     study.plugins, study.start, study.start_points, study.success_atol,
-                                     study.nonfinite, p.x0))
+    for a, p in study.pairs():
+        stopping = tuple(sorted(study.stopping_for(a, p).items()))
+        tags = tuple({**p.tags, **a.tags}.items())
+        for rep in range(study.repetitions):
+            tasks.append(RunTask(study.name, a.label, p.label, rep, a.spec, p.spec, study.seed, stopping, tags,
+                                 study.plugins, study.start, study.start_points, study.success_atol,
+                                 study.nonfinite, p.x0))
     return tasks
 
 
@@ -224,23 +223,36 @@ def execute_chunk(tasks: Sequence[RunTask]) -> list[dict[str, Any]]:
 
 
 class Chunker:
-    """Sizes chunks from the runs seen so far: one run per message until a few have finished,
-    then as many as take about ``_CHUNK_SECONDS`` (so runs of a second or more go one by one).
+    """Sizes chunks from the runs seen so far of the same (study, algorithm, problem): one run
+    per message until two of that pair have finished, then as many consecutive runs as take
+    about ``_CHUNK_SECONDS`` by those estimates (so runs of a second or more go one by one, and
+    a cheap pair's estimate never bundles the runs of a slow one that follows it in the queue).
     Chunking changes no result: every run is rebuilt from its own task."""
 
+    _KNOWN = 2  # runs of a pair seen before its mean time is trusted
+
     def __init__(self) -> None:
-        self.seconds = 0.0
-        self.runs = 0
+        self.stats: dict[tuple[str, str, str], list[float]] = {}
 
     def seen(self, rec: dict[str, Any]) -> None:
-        self.seconds += rec.get("wall_time") or 0.0
-        self.runs += 1
+        s = self.stats.setdefault((rec["study"], rec["algorithm"], rec["problem"]), [0.0, 0])
+        s[0] += rec.get("wall_time") or 0.0
+        s[1] += 1
+
+    def estimate(self, task: RunTask) -> float | None:
+        s = self.stats.get(task.key[:3])
+        return None if s is None or s[1] < self._KNOWN else max(s[0] / s[1], 1e-6)
 
     def take(self, queue: deque[RunTask]) -> list[RunTask]:
-        size = 1
-        if self.runs >= 4:
-            size = int(min(_MAX_CHUNK, max(1.0, _CHUNK_SECONDS / max(self.seconds / self.runs, 1e-6))))
-        return [queue.popleft() for _ in range(min(size, len(queue)))]
+        chunk = [queue.popleft()]
+        used = self.estimate(chunk[0])
+        while queue and used is not None and len(chunk) < _MAX_CHUNK:
+            est = self.estimate(queue[0])
+            if est is None or used + est > _CHUNK_SECONDS:
+                break
+            chunk.append(queue.popleft())
+            used += est
+        return chunk
 
 
 # ---------------------------------------------------------------------- executors
@@ -401,7 +413,7 @@ def _drain_dask(client: Any, as_completed: Any, queue: deque[RunTask], window: i
 
 # ---------------------------------------------------------------------- the study
 def run_study(
-    study: Study | str | Path,
+    study: Study | Suite | str | Path,
     *,
     executor: str = "process",
     workers: int | None = None,
@@ -413,9 +425,12 @@ def run_study(
 ) -> StudyRun:
     """Run every run of ``study`` not yet in ``store`` (default ``results/<name>.sqlite``).
 
+    A :class:`~optframe.studies.study.Suite` runs the runs of all its studies through one
+    executor (one pool of workers) into one store.
+
     Parameters
     ----------
-    study : Study or path
+    study : Study, Suite or path
     executor : {"serial", "process", "dask"}
     workers : int, optional
         Worker processes (default: ``os.cpu_count()``); for Dask, the local cluster's size.
@@ -432,7 +447,7 @@ def run_study(
     if getattr(multiprocessing.current_process(), "_inheriting", False):
         raise RunnerError("run_study() was called while a worker process was starting (it imports the main script "
                           "again): call it under `if __name__ == '__main__':`")
-    if not isinstance(study, Study):
+    if not isinstance(study, (Study, Suite)):
         study = load_study(study)
     if executor not in EXECUTORS:
         raise RunnerError(f"unknown executor {executor!r}; choose one of {', '.join(EXECUTORS)}")
@@ -441,19 +456,24 @@ def run_study(
     workers = _workers(workers)
     t0 = time.perf_counter()
     with Store(store or study.default_store) as db:
-        db.begin(study, fresh=fresh, retry_failed=retry_failed)
-        finished = db.finished(study.name)
-        tasks = [t for t in expand(study) if (t.algorithm, t.problem, t.repetition) not in finished]
-        failed_before = db.failed_count(study.name)
+        tasks: list[RunTask] = []
+        skipped = failed_before = 0
+        for part in study.studies:
+            db.begin(part, fresh=fresh, retry_failed=retry_failed)
+            finished = db.finished(part.name)
+            tasks += [t for t in expand(part) if (t.algorithm, t.problem, t.repetition) not in finished]
+            skipped += len(finished)
+            failed_before += db.failed_count(part.name)
+        plugins = tuple(dict.fromkeys(p for part in study.studies for p in part.plugins))
         run = _pick(executor, tasks)
         done = failed = 0
-        with Progress(study.n_runs, len(finished), failed_before, enabled=progress) as bar:
-            for rec in run(tasks, workers=workers, plugins=study.plugins, address=address):
+        with Progress(study.n_runs, skipped, failed_before, enabled=progress) as bar:
+            for rec in run(tasks, workers=workers, plugins=plugins, address=address):
                 db.write(rec)
                 done += 1
                 failed += rec.get("error_type") is not None
                 bar.update(rec.get("error_type") is not None)
-        return StudyRun(study.name, db.path, study.n_runs, len(finished), done, failed, failed_before + failed,
+        return StudyRun(study.name, db.path, study.n_runs, skipped, done, failed, failed_before + failed,
                         time.perf_counter() - t0)
 
 

@@ -37,6 +37,27 @@ A study file looks like this::
 A string value in ``stopping`` or ``tags`` that is exactly ``"{name}"`` takes the grid value
 with its type (``stopping = { target_gap = "{tol}" }``).
 
+Grids: in a table of lists, a list of tables varies its names together while the other lists
+vary independently: ``grid = { eps = [{ k = 1, tol = 0.1 }, { k = 2, tol = 0.01 }], t = [1, 2, 3] }``
+gives the 6 combinations of a (k, tol) point with a t (the name ``eps`` itself is only a label).
+
+An algorithm entry may run on some problems only: ``problems = ["trid-6"]`` (problem labels;
+grid placeholders allowed), e.g. when a paper's protocol differs per problem.
+
+``[report]`` declares the tables ``optframe study run`` prints when it is done and the study's
+own tables (fields of runs aggregated per row group); see :mod:`optframe.studies.tables`.
+
+A suite file runs several study files as one::
+
+    name = "paper"
+    description = "..."
+    include = ["paper/table2.toml", "paper/table3.toml"]   # relative to this file
+
+Its studies keep their own names and are stored together in the suite's store
+(``results/<suite name>.sqlite``); ``optframe study run|check|report`` take a suite like a study.
+``load_study(path, repetitions=N)`` overrides every study's ``repetitions`` (the default store
+is then ``results/<name>-r<N>.sqlite``, so the default-sized store is left alone).
+
 Validation collects every mistake (unknown key, wrong type, a spec that does not parse, an
 unknown algorithm or problem, a parameter out of range) and raises one :class:`StudyError`
 whose lines each name the file, the key and the bad value. Every algorithm chain and problem is
@@ -58,6 +79,7 @@ from typing import Any
 
 from ..errors import OptframeError, suggest
 from .plugins import PluginError, load_plugins, resolve_plugins
+from .tables import ReportSpec, parse_report
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -65,8 +87,9 @@ else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
 TOP_KEYS = ("name", "description", "seed", "repetitions", "targets", "plugins", "start", "start_points",
-            "success_atol", "nonfinite", "stopping", "algorithms", "problems")
-ENTRY_KEYS = ("label", "spec", "stopping", "tags", "grid", "x0")
+            "success_atol", "nonfinite", "stopping", "algorithms", "problems", "report")
+SUITE_KEYS = ("name", "description", "include")
+ENTRY_KEYS = ("label", "spec", "stopping", "tags", "grid", "x0", "problems")
 STOPPING_KEYS = ("max_evals", "max_iter", "gtol", "target", "target_gap", "max_time")
 DEFAULT_TARGETS = (1e-1, 1e-3, 1e-6)
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.\-]*\Z")
@@ -93,6 +116,10 @@ class Entry:
     tags: dict[str, Any] = field(default_factory=dict)
     key: str = ""  # where it came from, e.g. "algorithms[2]" (for messages)
     x0: tuple[Any, ...] | None = None  # problems only: a fixed start point or population
+    only: tuple[str, ...] | None = None  # algorithms only: the problem labels it runs on (None: all)
+
+    def runs_on(self, problem: Entry) -> bool:
+        return self.only is None or problem.label in self.only
 
 
 @dataclass(frozen=True)
@@ -116,19 +143,31 @@ class Study:
     success_atol: float | None = None
     nonfinite: str = "stop"
     f_stars: dict[str, float | None] = field(default_factory=dict)
+    report: ReportSpec = field(default_factory=ReportSpec)
+    variant: str = ""  # "-r<N>" when the repetitions were overridden (names the default store)
 
     @property
     def hash(self) -> str:
-        """Hash of the study's content (formatting and comments do not count)."""
-        return study_hash(self.data)
+        """Hash of the study's content (formatting, comments and the ``[report]`` section, which
+        changes no run, do not count)."""
+        return study_hash({k: v for k, v in self.data.items() if k != "report"})
+
+    @property
+    def studies(self) -> tuple[Study, ...]:
+        """The studies to run: this one (a :class:`Suite` has several)."""
+        return (self,)
+
+    def pairs(self) -> list[tuple[Entry, Entry]]:
+        """Every (algorithm, problem) pair that runs, problem-major."""
+        return [(a, p) for p in self.problems for a in self.algorithms if a.runs_on(p)]
 
     @property
     def n_runs(self) -> int:
-        return len(self.algorithms) * len(self.problems) * self.repetitions
+        return len(self.pairs()) * self.repetitions
 
     @property
     def default_store(self) -> Path:
-        return Path("results") / f"{self.name}.sqlite"
+        return Path("results") / f"{self.name}{self.variant}.sqlite"
 
     def stopping_for(self, algorithm: Entry, problem: Entry) -> dict[str, Any]:
         """Effective stopping rules: the algorithm's override beats the problem's, which beats the study's."""
@@ -141,29 +180,136 @@ class Study:
         return expand(self)
 
 
+@dataclass(frozen=True)
+class Suite:
+    """Several study files run as one (a file with ``include``); its studies keep their names."""
+
+    name: str
+    path: str
+    text: str
+    data: dict[str, Any]
+    studies: tuple[Study, ...]
+    description: str = ""
+    variant: str = ""
+
+    @property
+    def hash(self) -> str:
+        return study_hash({"suite": self.data, "studies": [s.hash for s in self.studies]})
+
+    @property
+    def n_runs(self) -> int:
+        return sum(s.n_runs for s in self.studies)
+
+    @property
+    def plugins(self) -> tuple[str, ...]:
+        return tuple(dict.fromkeys(p for s in self.studies for p in s.plugins))
+
+    @property
+    def default_store(self) -> Path:
+        return Path("results") / f"{self.name}{self.variant}.sqlite"
+
+
 def study_hash(data: Mapping[str, Any]) -> str:
     return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()
 
 
-def load_study(path: str | Path) -> Study:
-    """Read and validate a study file (every algorithm and problem is built once)."""
-    path = Path(path)
+def load_study(path: str | Path, *, repetitions: int | None = None) -> Study | Suite:
+    """Read and validate a study file (every algorithm and problem is built once), or a suite
+    file (``include``) with every study it includes.
+
+    ``repetitions`` overrides the file's (every included study's, for a suite).
+    """
+    return _load(Path(path), repetitions, ())
+
+
+def _read(path: Path) -> str:
     try:
-        text = path.read_text(encoding="utf-8")
+        return path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise StudyError(str(path), [("", "no such study file")]) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise StudyError(str(path), [("", f"cannot read the study file: {exc}")]) from None
-    return parse_study(text, str(path))
 
 
-def parse_study(text: str, path: str = "<study>") -> Study:
-    """Validate study TOML ``text``; ``path`` names it in messages and anchors relative plugin paths."""
+def _load(path: Path, repetitions: int | None, seen: tuple[Path, ...]) -> Study | Suite:
+    return _parse(_read(path), str(path), repetitions, seen + (path.resolve(),))
+
+
+def parse_study(text: str, path: str = "<study>", *, overrides: Mapping[str, Any] | None = None,
+                repetitions: int | None = None) -> Study | Suite:
+    """Validate study TOML ``text``; ``path`` names it in messages and anchors relative plugin paths.
+
+    ``overrides`` replaces top-level keys of the parsed file before validation (tests shrink
+    studies this way); ``repetitions`` overrides the repetitions and names the variant's store.
+    """
+    return _parse(text, path, repetitions, (Path(path).resolve(),), overrides)
+
+
+def _parse(text: str, path: str, repetitions: int | None, seen: tuple[Path, ...],
+           overrides: Mapping[str, Any] | None = None) -> Study | Suite:
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise StudyError(path, [("", f"invalid TOML: {exc}")]) from None
-    return _Validator(path, text, data).study()
+    data.update(overrides or {})
+    variant = ""
+    if repetitions is not None:
+        if isinstance(repetitions, bool) or not isinstance(repetitions, int) or repetitions < 1:
+            raise StudyError(path, [("repetitions", f"override {repetitions!r} must be an integer >= 1")])
+        variant = f"-r{repetitions}"
+    if "include" in data:
+        return _suite(path, text, data, repetitions, seen, variant)
+    if repetitions is not None:
+        data["repetitions"] = repetitions
+    study = _Validator(path, text, data).study()
+    return study if not variant else _with_variant(study, variant)
+
+
+def _with_variant(study: Study, variant: str) -> Study:
+    from dataclasses import replace
+
+    return replace(study, variant=variant)
+
+
+def _suite(path: str, text: str, data: dict[str, Any], repetitions: int | None, seen: tuple[Path, ...],
+           variant: str) -> Suite:
+    errors: list[tuple[str, str]] = []
+    for key in data:
+        if key not in SUITE_KEYS:
+            errors.append((key, suggest(key, SUITE_KEYS, "key") + " (a suite file, with include, holds only "
+                                "name, description and include; the studies hold the rest)"))
+    name = data.get("name")
+    if not isinstance(name, str) or not _NAME.match(name):
+        errors.append(("name", f"{name!r} is not a valid suite name (letters, digits, '_', '-', '.')"))
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        errors.append(("description", f"{description!r} must be a string"))
+    include = data.get("include")
+    studies: list[Study] = []
+    if not isinstance(include, list) or not include or not all(isinstance(i, str) and i for i in include):
+        errors.append(("include", f"{include!r} must be a non-empty list of study file paths (relative to this file)"))
+        include = []
+    for i, rel in enumerate(include):
+        target = (Path(path).parent / rel)
+        if target.resolve() in seen:
+            errors.append((f"include[{i}]", f"{rel!r} includes itself (a cycle of includes)"))
+            continue
+        try:
+            loaded = _load(target, repetitions, seen)
+        except StudyError as exc:
+            errors.append((f"include[{i}]", str(exc)))
+            continue
+        studies.extend(loaded.studies)
+    names: dict[str, str] = {}
+    for s in studies:
+        if s.name in names:
+            errors.append(("include", f"study name {s.name!r} is used by {names[s.name]} and {s.path}; the studies "
+                                      "of a suite share a store, so their names must differ"))
+        names.setdefault(s.name, s.path)
+    if errors:
+        raise StudyError(path, errors)
+    return Suite(name=name, path=path, text=text, data=data, studies=tuple(studies), description=description,
+                 variant=variant)
 
 
 class _Validator:
@@ -201,6 +347,8 @@ class _Validator:
         plugins = self.plugins(d.get("plugins", []))
         algorithms = self.entries("algorithms", d.get("algorithms"))
         problems = self.entries("problems", d.get("problems"))
+        self.check_only(algorithms, problems)
+        report = parse_report(d.get("report"), self.fail)
         f_stars: dict[str, float | None] = {}
         if self.plugins_ok:  # without its plugins, every name they register would be reported unknown
             f_stars = self.build(algorithms, problems, stopping, start)
@@ -208,7 +356,16 @@ class _Validator:
         return Study(name=name, path=self.path, text=self.text, data=d, seed=seed, repetitions=reps,
                      targets=targets, stopping=stopping, algorithms=algorithms, problems=problems,
                      plugins=plugins, description=description, start=start, start_points=start_points,
-                     success_atol=atol, nonfinite=nonfinite, f_stars=f_stars)
+                     success_atol=atol, nonfinite=nonfinite, f_stars=f_stars, report=report)
+
+    def check_only(self, algorithms: tuple[Entry, ...], problems: tuple[Entry, ...]) -> None:
+        labels = [p.label for p in problems]
+        for a in algorithms:
+            for name in a.only or ():
+                if name not in labels:
+                    self.fail(f"{a.key}.problems", suggest(name, labels, "problem label"))
+            if a.only is not None and problems and not any(a.runs_on(p) for p in problems):
+                self.fail(f"{a.key}.problems", "runs on no problem")
 
     def name(self, value: Any) -> str:
         if value is None:
@@ -336,11 +493,13 @@ class _Validator:
             return []
         stopping = item.get("stopping", {})
         x0 = self.x0(f"{key}.x0", item.get("x0"))
+        only = self.only(f"{key}.problems", item.get("problems"))
         grid = self.grid(f"{key}.grid", item.get("grid", {}))
         out = []
         for n, values in enumerate(grid):
             where = key if len(grid) == 1 else f"{key} (grid point {n}: {_show(values)})"
-            expanded = self.substitute(where, {"label": label, "spec": spec, "stopping": stopping, "tags": tags}, values)
+            parts = {"label": label, "spec": spec, "stopping": stopping, "tags": tags, "problems": only}
+            expanded = self.substitute(where, parts, values)
             if expanded is None:
                 continue
             all_tags = {**values, **expanded["tags"]}
@@ -348,8 +507,19 @@ class _Validator:
                 if not isinstance(v, (str, int, float, bool)):
                     self.fail(f"{where}.tags.{t}", f"{v!r} must be a string, number or boolean")
             out.append(Entry(expanded["label"], expanded["spec"], self.stopping(f"{where}.stopping", expanded["stopping"]),
-                             all_tags, where, x0))
+                             all_tags, where, x0, expanded["problems"]))
         return out
+
+    def only(self, key: str, value: Any) -> tuple[str, ...] | None:
+        if value is None:
+            return None
+        if not key.startswith("algorithms"):
+            self.fail(key, "problems belongs to an algorithm entry (the problem labels it runs on)")
+            return None
+        if not isinstance(value, list) or not value or not all(isinstance(v, str) and v for v in value):
+            self.fail(key, f"{value!r} must be a non-empty list of problem labels")
+            return None
+        return tuple(value)
 
     def x0(self, key: str, value: Any) -> tuple[Any, ...] | None:
         if value is None:
@@ -379,8 +549,26 @@ class _Validator:
                            "{ step = [0.1, 0.5] }, or a list of tables (those points), e.g. grid = "
                            "[{ k = 1, tol = 0.1 }, { k = 2, tol = 0.01 }]")
             return [{}]
-        names = list(value)
-        return [dict(zip(names, combo)) for combo in itertools.product(*(value[n] for n in names))]
+        axes: list[list[dict[str, Any]]] = []
+        names: dict[str, str] = {}
+        for axis, values in value.items():
+            points = self.grid_axis(f"{key}.{axis}", axis, values)
+            for name in points[0]:
+                if name in names:
+                    self.fail(f"{key}.{axis}", f"grid name {name!r} is also set by {names[name]!r}")
+                names.setdefault(name, axis)
+            axes.append(points)
+        return [{k: v for point in combo for k, v in point.items()} for combo in itertools.product(*axes)]
+
+    def grid_axis(self, key: str, axis: str, values: list[Any]) -> list[dict[str, Any]]:
+        """One axis of a table grid: plain values of ``axis``, or a list of tables (names varied together)."""
+        tables = [isinstance(v, dict) for v in values]
+        if not any(tables):
+            return [{axis: v} for v in values]
+        if not all(tables) or not all(values) or len({tuple(v) for v in values}) != 1:
+            self.fail(key, "a list of tables in a grid must hold only non-empty tables that all set the same names")
+            return [{}]
+        return [dict(v) for v in values]
 
     def substitute(self, where: str, parts: dict[str, Any], values: dict[str, Any]) -> dict[str, Any] | None:
         """Fill ``{name}`` placeholders with grid values (an exact ``"{name}"`` keeps the value's type)."""
@@ -410,6 +598,8 @@ class _Validator:
                 self.fail(f"{where}.{name}", f"{table!r} must be a table")
                 return None
             out[name] = {k: fill(v, f"{name}.{k}") if isinstance(v, str) else v for k, v in table.items()}
+        only = parts.get("problems")
+        out["problems"] = None if only is None else tuple(str(fill(v, "problems")) for v in only)
         if bad:
             return None
         if not isinstance(out["spec"], str) or not isinstance(out["label"], str):
@@ -440,7 +630,7 @@ class _Validator:
             if p.x0 is not None and p.label in built:
                 self.check_x0(p, built[p.label])
             for a in algorithms:
-                if p.label in built and a.label in chains:
+                if p.label in built and a.label in chains and a.runs_on(p):
                     self.check_pair(a, p, chains[a.label], built[p.label], {**stopping, **p.stopping, **a.stopping}, start)
         return {label: problem.f_star for label, problem in built.items()}
 

@@ -276,6 +276,28 @@ class IKProblem(Problem):
         inside = np.all((X >= self.lower) & (X <= self.upper), axis=1)
         return pos, rot, inside
 
+    def run_metrics(self, x: Any) -> dict[str, Any]:
+        """What a study stores with a run that ended at ``x`` (its ``extra``): the true errors,
+        the limits, and the paper's own error.
+
+        ``position_error`` (m) and ``angle_error`` (rad, also ``angle_error_deg``) are the
+        judge's quantities; ``inside_limits`` refers to this problem's bounds and
+        ``within_arm_limits`` to the arm's physical limits (revolute joints modulo 2 pi; they
+        differ only with released limits); ``paper_e`` is Eqs. 1-3 as printed,
+        ``||P_d - P_h|| + sum_j (d_j . h_j - 1)^2`` (the run's ``fun`` is this problem's
+        objective, by default with the squared position term).
+        """
+        x = np.asarray(x, dtype=float).reshape(1, -1)
+        pos, rot, inside = self.error_arrays(x)
+        T = self.arm.fk(x)
+        dots = np.einsum("ij,kij->kj", self._Rd, T[:, :3, :3])
+        paper_e = pos + np.sum((dots - 1.0) ** 2, axis=1)
+        from .solve import within_arm_limits  # solve imports this module
+
+        return {"position_error": float(pos[0]), "angle_error": float(rot[0]),
+                "angle_error_deg": float(np.degrees(rot[0])), "inside_limits": bool(inside[0]),
+                "within_arm_limits": bool(within_arm_limits(self.arm, x)[0]), "paper_e": float(paper_e[0])}
+
     def judge(self, x: np.ndarray, fun: float, atol: float | None = None) -> bool:
         """Success: position error <= tol_pos, angle <= tol_rot, inside the limits (``fun`` and
         ``atol`` are ignored: a small e is not a solution)."""
