@@ -33,6 +33,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not hasattr(args, "func"):
         parser.print_help()
         return 2
+    return run_guarded(args)
+
+
+def run_guarded(args: argparse.Namespace, interrupted: str = "interrupted") -> int:
+    """Run a parsed command: library errors become one line on stderr (exit 2), not a traceback."""
     try:
         return int(args.func(args) or 0)
     except (OptframeError, ValueError, TypeError, FileNotFoundError) as exc:
@@ -41,7 +46,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"optframe: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("optframe: interrupted", file=sys.stderr)
+        print(f"optframe: {interrupted}", file=sys.stderr)
         return 130
     except BrokenPipeError:  # output piped into `head` and the like
         sys.stdout = open(os.devnull, "w")

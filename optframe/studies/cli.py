@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from ..errors import OptframeError
+from ..cli import run_guarded
 
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
@@ -191,13 +190,4 @@ def main(argv: Sequence[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command")
     register(sub)
     args = parser.parse_args(["study", *(sys.argv[1:] if argv is None else argv)])
-    try:
-        return int(args.func(args) or 0)
-    except (OptframeError, ValueError, TypeError, FileNotFoundError) as exc:
-        if os.environ.get("OPTFRAME_DEBUG"):
-            raise
-        print(f"optframe: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("optframe: interrupted (stored runs are kept; run again to resume)", file=sys.stderr)
-        return 130
+    return run_guarded(args, "interrupted (stored runs are kept; run again to resume)")
