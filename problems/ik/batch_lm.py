@@ -157,10 +157,9 @@ class BatchLM:
         self._k = k
         self._F, self._Z, self._O, self._Fn, self._C, self._A, self._rt = self._buffers[k]
 
-    # ----------------------------------------------------------------- one evaluation
-    def _evaluate(self, Q: np.ndarray, G: np.ndarray, Pd: np.ndarray
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Residuals ``e (k, 6)``, ``E = e.e``, angles (rad) and ``J^T`` ``(k, n, 6)`` at ``Q``."""
+    def _frames(self, Q: np.ndarray) -> None:
+        """FK: the joint frames at ``Q`` into the preallocated ``self._F (n + 1, k, 4, 4)``, of
+        which ``self._Fn`` (the last frame) and ``self._Z`` (the joint axes) are views."""
         arm, n, k = self.arm, self.n, Q.shape[0]
         if k != self._k:
             self._resize(k)
@@ -176,6 +175,13 @@ class BatchLM:
         F = self._F
         for i in range(n):  # the chain product: a loop over the joints only
             np.matmul(F[i], A[i], out=F[i + 1])
+
+    # ----------------------------------------------------------------- one evaluation
+    def _evaluate(self, Q: np.ndarray, G: np.ndarray, Pd: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Residuals ``e (k, 6)``, ``E = e.e``, angles (rad) and ``J^T`` ``(k, n, 6)`` at ``Q``."""
+        self._frames(Q)
+        arm, n, k = self.arm, self.n, Q.shape[0]
         out = self._Fn @ G                                   # (k, 7): p, l, tr - 1
         p = out[:, :3]
         rt = self._rt
@@ -223,21 +229,7 @@ class BatchLM:
     def _screen_error(self, Q: np.ndarray, G: np.ndarray, Pd: np.ndarray) -> np.ndarray:
         """A ranking error without the Jacobian: ``|P_d - P_h|^2 + 2 w (2 - (tr - 1))``, the
         orientation part ``4 w (1 - cos phi)``, increasing with the angle like ``w phi^2``."""
-        arm, n, k = self.arm, self.n, Q.shape[0]
-        if k != self._k:
-            self._resize(k)
-        QT, C = Q.T, self._C
-        if self._prismatic:
-            theta = QT * arm.revolute[:, None] + arm._theta0
-            np.add(QT * arm.prismatic[:, None], arm._d0, out=C[..., 3])
-        else:
-            theta = QT + arm._theta0 if self._offsets else QT
-        np.cos(theta, out=C[..., 0])
-        np.sin(theta, out=C[..., 1])
-        A = np.matmul(C, self._basis, out=self._A).reshape(n, k, 4, 4)
-        F = self._F
-        for i in range(n):
-            np.matmul(F[i], A[i], out=F[i + 1])
+        self._frames(Q)
         out = self._Fn @ G
         d = out[:, :3] - Pd
         return np.einsum("ki,ki->k", d, d) - (2.0 * self.w_rot) * out[:, 6]
