@@ -79,8 +79,10 @@ def require_finite(lower: np.ndarray, upper: np.ndarray, who: str) -> None:
 
 
 def project(x: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
-    """The shared bound-handling policy: Euclidean projection onto the box (``np.clip``).
+    """The shared bound-handling policy: Euclidean projection onto the box (as ``np.clip``).
 
     Works on a point ``(n,)`` or a population ``(k, n)``.
     """
-    return np.clip(x, lower, upper)
+    # np.minimum(np.maximum(...)) gives np.clip's values (NaN stays NaN) at about half the
+    # per-call cost on small arrays, which matters in population loops.
+    return np.minimum(np.maximum(x, lower), upper)
