@@ -40,7 +40,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("robot", nargs="?", help="catalog name (see --list)")
     p.add_argument("--list", action="store_true", help="list the robots of the catalog and exit")
-    p.add_argument("--pose", type=float, nargs=3, metavar=("X", "Y", "Z"), help="target position (m)")
+    p.add_argument("--pose", type=float, nargs=3, metavar=("X", "Y", "Z"), help="target position (m); the target orientation is the identity unless --rot or --quat is given (position-only IK is not supported)")
     rot = p.add_mutually_exclusive_group()
     rot.add_argument("--rot", type=float, nargs=9, metavar="R", help="target rotation R11 R12 ... R33 (row by row)")
     rot.add_argument("--quat", type=float, nargs=4, metavar=("W", "X", "Y", "Z"),
