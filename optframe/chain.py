@@ -190,7 +190,9 @@ class _Refined:
     def outcome(self, reason: str, detail: str = "") -> Outcome:
         counts = {r: self.reasons.count(r) for r in dict.fromkeys(self.reasons)}
         summary = ", ".join(f"{c} {r}" for r, c in counts.items())
-        message = f"{len(self.points)} starts ({summary})" + (f"; {detail}" if detail else "")
+        message = f"{len(self.reasons)} starts ({summary})" + (f"; {detail}" if detail else "")
+        if not self.points:
+            return Outcome(reason, message)
         return Outcome(reason, message, np.array(self.points), np.array(self.values))
 
 
@@ -204,10 +206,12 @@ def _multistart(algorithm: Algorithm, top: int, ev: Evaluator, start: Start, rng
         ev.begin_scope()
         single = Start() if x is None else Start(x[None, :], None if f is None else np.array([f]))
         sub = algorithm.run(ev, single, rng, stopping)
+        refined.reasons.append(sub.stop_reason)
         keep_start = ev.scope_x is None or (f is not None and f <= ev.scope_f)
+        if keep_start and x is None:
+            continue  # nothing was evaluated from an empty start: there is no point to hand over
         refined.points.append(x if keep_start else ev.scope_x)
         refined.values.append((np.inf if f is None else f) if keep_start else ev.scope_f)
-        refined.reasons.append(sub.stop_reason)
     ev.begin_scope()
     last = refined.reasons[-1]
     return refined.outcome("converged" if all(r in CONVERGED for r in refined.reasons) else last)
