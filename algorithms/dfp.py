@@ -29,27 +29,9 @@ class DFP(Algorithm):
     (:class:`~optframe.algorithms.quasi_newton.QuasiNewton`); unlike MDFP, its step length
     comes from the line search.
 
-    Bounds: variables held at a bound (the gradient pointing out of the box) are fixed for the
-    step, the free ones move along ``-H_FF g_F`` and the line search stays on the feasible
-    segment; convergence is ``||g_F|| < gtol`` (the projected gradient). A failed line search
-    restarts from ``H = I`` once; a second failure ends the run as ``"stalled"``.
-    ``H = I`` is scaled by ``p^T q / q^T q`` before the first update (``scale_h0``).
-
-    No start point: the box centre; a population: its best point. Each line-search trial
-    costs one evaluation and one gradient call.
-
-    Parameters
-    ----------
-    gtol : float
-        ``epsilon`` for the projected gradient norm.
-    max_iter : int or None
-        Iteration cap.
-    c1, c2 : float
-        Wolfe constants (``0 < c1 < c2 < 1``).
-    max_ls : int
-        Trials per line search.
-    scale_h0 : bool
-        Initial scaling of ``H``.
+    Bounds, stopping and the parameters (``gtol``, ``max_iter``, ``c1``, ``c2``, ``max_ls``,
+    ``scale_h0``) are those of the shared driver,
+    :func:`~optframe.algorithms.quasi_newton.run_line_search_method`.
     """
 
     name = "dfp"

@@ -404,7 +404,30 @@ class LineSearchParams(Params):
 def run_line_search_method(name: str, update: str, params: LineSearchParams, evaluator: Evaluator,
                            start: Start, stopping: Stopping) -> Outcome:
     """DFP or BFGS: the shared loop with a Wolfe line search, the active set, the curvature
-    safeguard and a restart from ``H = I`` when a line search fails."""
+    safeguard and a restart from ``H = I`` when a line search fails.
+
+    Bounds: variables held at a bound (the gradient pointing out of the box) are fixed for the
+    step, the free ones move along ``-H_FF g_F`` and the line search stays on the feasible
+    segment; convergence is ``||g_F|| < gtol`` (the projected gradient). A failed line search
+    restarts from ``H = I`` once; a second failure ends the run as ``"stalled"``.
+    ``H = I`` is scaled by ``p^T q / q^T q`` before the first update (``scale_h0``).
+
+    No start point: the box centre; a population: its best point. Each line-search trial
+    costs one evaluation and one gradient call.
+
+    Parameters
+    ----------
+    gtol : float
+        ``epsilon`` for the projected gradient norm.
+    max_iter : int or None
+        Iteration cap.
+    c1, c2 : float
+        Wolfe constants (``0 < c1 < c2 < 1``).
+    max_ls : int
+        Trials per line search.
+    scale_h0 : bool
+        Initial scaling of ``H``.
+    """
     cap = stopping.iteration_cap(params.max_iter)
     require_cap(name, cap, evaluator)
     loop = QuasiNewton(
