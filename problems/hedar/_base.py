@@ -7,6 +7,7 @@ of the facts, ``optframe/problems/data/hedar.json``, so no number is typed twice
 
 from __future__ import annotations
 
+import abc
 import ast
 import json
 import math
@@ -259,6 +260,34 @@ class HedarProblem(Problem):
             "hedar_page": self.hedar_page, "hedar_matlab": self.hedar_matlab,
         })
         return out
+
+
+class BracketSumProblem(HedarProblem):
+    """``f = sum_k s_k(x)^2`` over brackets ``s_k`` (the two Perm functions).
+
+    A subclass yields ``(k, x^(k-1), s_k)`` from ``_brackets(X)`` and gives
+    ``d s_k / d x_j = k * _slope(k, x^(k-1))_j``; value and gradient are then shared.
+    """
+
+    @abc.abstractmethod
+    def _brackets(self, X: np.ndarray):
+        """Yield ``(k, x^(k-1), s_k)`` for ``k = 1..n``."""
+
+    @abc.abstractmethod
+    def _slope(self, k: int, previous: np.ndarray) -> np.ndarray:
+        """``(d s_k / d x) / k`` from ``x^(k-1)``."""
+
+    def _evaluate(self, X: np.ndarray) -> np.ndarray:
+        f = np.zeros(X.shape[0])
+        for _, _, s in self._brackets(X):
+            f += s * s
+        return f
+
+    def _gradient(self, X: np.ndarray) -> np.ndarray:
+        G = np.zeros_like(X)
+        for k, previous, s in self._brackets(X):
+            G += (2.0 * k) * s[:, None] * self._slope(k, previous)
+        return G
 
 
 def _bound(value: Any, n: int) -> Any:

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from ._base import HedarProblem
+from ._base import BracketSumProblem, HedarProblem
 
 PI = np.pi
 
@@ -81,7 +81,7 @@ class Bohachevsky3(HedarProblem):
         return np.column_stack([2 * x1 + 3 * PI * s, 4 * x2 + 4 * PI * s])
 
 
-class Perm0(HedarProblem):
+class Perm0(BracketSumProblem):
     r"""Perm function :math:`P^0_{n,\beta}` (Hedar's page 2545), any n >= 1, on :math:`[-n, n]^n`.
 
     .. math::
@@ -113,17 +113,8 @@ class Perm0(HedarProblem):
             previous, power = power, power * X
             yield k, previous, np.einsum("ij,j->i", power - self._j ** (-k), self._w)
 
-    def _evaluate(self, X: np.ndarray) -> np.ndarray:
-        f = np.zeros(X.shape[0])
-        for _, _, s in self._brackets(X):
-            f += s * s
-        return f
-
-    def _gradient(self, X: np.ndarray) -> np.ndarray:
-        G = np.zeros_like(X)
-        for k, previous, s in self._brackets(X):
-            G += (2.0 * k) * s[:, None] * (self._w * previous)
-        return G
+    def _slope(self, k: int, previous: np.ndarray) -> np.ndarray:
+        return self._w * previous
 
 
 class Sphere(HedarProblem):

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ._base import HedarProblem
+from ._base import BracketSumProblem, HedarProblem
 
 
 class Beale(HedarProblem):
@@ -112,7 +112,7 @@ class GoldsteinPrice(HedarProblem):
         return np.column_stack([A1 * B + A * B1, A2 * B + A * B2])
 
 
-class Perm(HedarProblem):
+class Perm(BracketSumProblem):
     r"""Perm function :math:`P_{n,\beta}` (Hedar ``perm.m``), any n >= 1, on :math:`[-n, n]^n`.
 
     .. math::
@@ -144,17 +144,8 @@ class Perm(HedarProblem):
             previous, power = power, power * Y
             yield k, previous, np.einsum("ij,j->i", power - 1.0, self._coef[k - 1])
 
-    def _evaluate(self, X: np.ndarray) -> np.ndarray:
-        f = np.zeros(X.shape[0])
-        for _, _, s in self._brackets(X):
-            f += s * s
-        return f
-
-    def _gradient(self, X: np.ndarray) -> np.ndarray:
-        G = np.zeros_like(X)
-        for k, previous, s in self._brackets(X):
-            G += (2.0 * k) * s[:, None] * (self._coef[k - 1] / self._j * previous)
-        return G
+    def _slope(self, k: int, previous: np.ndarray) -> np.ndarray:
+        return self._coef[k - 1] / self._j * previous
 
 
 class Powell(HedarProblem):
