@@ -72,9 +72,9 @@ class Start:
 
     def population(self, m: int, rng: np.random.Generator, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
         """``m`` points: the start points (best first, at most ``m``) topped up uniformly in the box."""
-        given = np.empty((0, lower.size)) if self.empty else self.ranked().points[:m]
-        fill = lower + rng.random((m - len(given), lower.size)) * (upper - lower)
-        return np.concatenate([given, fill])
+        fill_count = m if self.empty else m - min(m, len(self.points))
+        fill = lower + rng.random((fill_count, lower.size)) * (upper - lower)
+        return fill if self.empty else np.concatenate([self.ranked().points[:m], fill])
 
 
 @dataclass

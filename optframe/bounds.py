@@ -70,6 +70,8 @@ def parse_bounds(bounds: Any, *, name: str = "problem") -> tuple[np.ndarray, np.
 
 def require_finite(lower: np.ndarray, upper: np.ndarray, who: str) -> None:
     """Raise a clear error if an algorithm that samples the box gets infinite bounds."""
+    if np.isfinite(lower).all() and np.isfinite(upper).all():  # the usual case, checked cheaply
+        return
     bad = np.flatnonzero(~(np.isfinite(lower) & np.isfinite(upper)))
     if bad.size:
         i = bad[0]

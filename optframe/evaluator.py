@@ -53,7 +53,9 @@ from .errors import (
 )
 from .problem import Problem
 
-_SMALL_N = 32  # up to this dimension a Python-level bounds check beats numpy's per-call cost
+_SMALL_N = 32  # up to this many numbers a Python loop beats numpy's per-call cost (one point's bounds, batch records)
+_BOX_CACHE_ELEMENTS = 1 << 20  # batches up to this many numbers get cached (k, n) bounds
+_BOX_CACHE_SIZES = 8  # batch sizes remembered (a population method uses one or two)
 _FD_STEP = np.finfo(float).eps ** (1 / 3)  # optimal relative step for central differences
 
 
@@ -120,8 +122,7 @@ class Evaluator:
         self.n = problem.n
         self.lower, self.upper = problem.bounds
         self._lower_list, self._upper_list = self.lower.tolist(), self.upper.tolist()
-        same = len(set(self._lower_list)) == 1 and len(set(self._upper_list)) == 1
-        self._uniform_bounds = (self._lower_list[0], self._upper_list[0]) if same else None
+        self._batch_box: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # see bounds_for
         self.max_evals = max_evals if max_evals is not None else math.inf
         self.max_time = max_time
         self.target = -math.inf if target is None else float(target)
@@ -187,10 +188,13 @@ class Evaluator:
 
     def batch(self, X: np.ndarray) -> np.ndarray:
         """``f`` for a population ``(k, n)``; returns ``(k,)``."""
+        # The hot path of every population method: each line here costs on every iteration,
+        # so the helpers are inlined and the bounds check is the cheapest exact one (_inside).
         X = np.asarray(X, dtype=float)
-        if X.ndim != 2 or X.shape[1] != self.n:
-            raise ShapeError(f"{self.problem.name}: population has shape {X.shape}, expected (k, {self.n})")
-        k = X.shape[0]
+        shape = X.shape
+        if len(shape) != 2 or shape[1] != self.n:
+            raise ShapeError(f"{self.problem.name}: population has shape {shape}, expected (k, {self.n})")
+        k = shape[0]
         if k == 0:
             return np.empty(0)
         if self.max_time is not None and time.perf_counter() > self._deadline:
@@ -201,12 +205,21 @@ class Evaluator:
         cut = k > allowed
         if cut:
             X = X[: int(allowed)]
-        self._check_batch(X)
-        values = np.asarray(self._user(self._f, X), dtype=float)
-        if values.shape != (X.shape[0],):
-            raise ShapeError(f"{self.problem.name}: _evaluate returned shape {values.shape}, expected ({X.shape[0]},)")
+            k = X.shape[0]
+        if not self._inside(X, k):
+            self._out_of_bounds(X)
+        try:
+            values = self._f(X)
+        except (OptframeError, StopRun):
+            raise
+        except Exception as exc:
+            raise self._objective_error(exc, X) from exc
+        if type(values) is not np.ndarray or values.dtype != np.float64:
+            values = np.asarray(values, dtype=float)
+        if values.shape != (k,):
+            raise ShapeError(f"{self.problem.name}: _evaluate returned shape {values.shape}, expected ({k},)")
         first = self.nfev
-        self.nfev += X.shape[0]
+        self.nfev = first + k
         values = self._record_batch(X, values, first)
         if cut:
             raise BudgetExhausted(f"evaluation budget of {self.max_evals} spent")
@@ -219,7 +232,7 @@ class Evaluator:
             return self._fd_gradient(x)
         self._before(0)
         self._check_point(x)
-        g = np.asarray(self._user(self._g, x[None, :]), dtype=float).reshape(self.n)
+        g = self._single_gradient(self._user(self._g, x[None, :]))
         self.njev += 1
         self._check_gradient(x, g)
         return g
@@ -234,7 +247,7 @@ class Evaluator:
         self._before(1)
         self._check_point(x)
         f, g = self._user(self._fg, x[None, :])
-        f, g = float(np.asarray(f).reshape(-1)[0]), np.asarray(g, dtype=float).reshape(self.n)
+        f, g = self._single(f), self._single_gradient(g)
         self.nfev += 1
         self.njev += 1
         if f != f or f == -math.inf:
@@ -298,8 +311,21 @@ class Evaluator:
     def _before(self, cost: int) -> None:
         if self.nfev + cost > self.max_evals:
             raise BudgetExhausted(f"evaluation budget of {self.max_evals} spent")
-        if time.perf_counter() > self._deadline:
+        if self.max_time is not None and time.perf_counter() > self._deadline:
             raise TimeLimitReached(f"wall-time limit of {self.max_time} s reached")
+
+    @staticmethod
+    def _single(values: Any) -> float:
+        """The one value of a one-point call (``(1,)`` by the contract; anything of size 1 is taken)."""
+        if type(values) is np.ndarray and values.shape == (1,):
+            return float(values[0])
+        return float(np.asarray(values).reshape(-1)[0])
+
+    def _single_gradient(self, G: Any) -> np.ndarray:
+        """The one gradient ``(n,)`` of a one-point call (``(1, n)`` by the contract)."""
+        if type(G) is np.ndarray and G.dtype == np.float64 and G.shape == (1, self.n):
+            return G[0]
+        return np.asarray(G, dtype=float).reshape(self.n)
 
     def _check_point(self, x: np.ndarray) -> None:
         if self.n <= _SMALL_N:
@@ -310,16 +336,39 @@ class Evaluator:
         if not inside:
             self._out_of_bounds(x[None, :])
 
-    def _check_batch(self, X: np.ndarray) -> None:
-        # Written so that NaN fails the comparison. With the same bounds on every variable
-        # (most test functions) two reductions are cheaper than elementwise comparisons.
-        if self._uniform_bounds is not None:
-            lo, up = self._uniform_bounds
-            inside = lo <= X.min() and X.max() <= up
-        else:
-            inside = ((X >= self.lower) & (X <= self.upper)).all()
-        if not inside:
-            self._out_of_bounds(X)
+    def _inside(self, X: np.ndarray, k: int) -> bool:
+        """Whether every row of ``X`` lies in the box (NaN fails both comparisons).
+
+        The comparisons are against bounds already shaped like ``X`` (:meth:`bounds_for`), and
+        the test for a False is a byte search: on a 10 x 6 batch this is about half the cost of
+        ``((X >= lower) & (X <= upper)).all()``, whose broadcasting and reduction dominate
+        (see tests/benchmarks/test_evaluator_overhead.py).
+        """
+        box = self._batch_box.get(k) or self.bounds_for(k)
+        return not (b"\x00" in np.greater_equal(X, box[0]).tobytes() or b"\x00" in np.less_equal(X, box[1]).tobytes())
+
+    def bounds_for(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """The bounds as read-only ``(k, n)`` arrays ``(lower, upper)``, for elementwise work on
+        a population of ``k`` points.
+
+        On small arrays numpy's broadcasting of an ``(n,)`` operand costs more than the
+        arithmetic itself, so the evaluator keeps full copies for the last few batch sizes
+        (up to ``_BOX_CACHE_ELEMENTS`` numbers); larger sizes get broadcast views.
+        """
+        box = self._batch_box.get(k)
+        if box is not None:
+            return box
+        shape = (k, self.n)
+        if k * self.n > _BOX_CACHE_ELEMENTS:
+            return np.broadcast_to(self.lower, shape), np.broadcast_to(self.upper, shape)
+        lower, upper = np.empty(shape), np.empty(shape)
+        lower[...], upper[...] = self.lower, self.upper
+        lower.setflags(write=False)
+        upper.setflags(write=False)
+        if len(self._batch_box) >= _BOX_CACHE_SIZES:
+            self._batch_box.clear()
+        self._batch_box[k] = box = lower, upper
+        return box
 
     def _out_of_bounds(self, X: np.ndarray) -> None:
         bad = ~((X >= self.lower) & (X <= self.upper))
@@ -336,8 +385,11 @@ class Evaluator:
         except (OptframeError, StopRun):
             raise
         except Exception as exc:
-            where = f"x = {format_point(X[0])}" + (f" (in a batch of {X.shape[0]})" if X.shape[0] > 1 else "")
-            raise ObjectiveError(f"{self.problem.name}: objective raised {type(exc).__name__}: {exc} at {where}", X[0]) from exc
+            raise self._objective_error(exc, X) from exc
+
+    def _objective_error(self, exc: Exception, X: np.ndarray) -> ObjectiveError:
+        where = f"x = {format_point(X[0])}" + (f" (in a batch of {X.shape[0]})" if X.shape[0] > 1 else "")
+        return ObjectiveError(f"{self.problem.name}: objective raised {type(exc).__name__}: {exc} at {where}", X[0])
 
     def _improve(self, x: np.ndarray, f: float, count: int) -> None:
         """A new best of the current scope, and perhaps of the whole run (scope_f >= best_f)."""
@@ -374,9 +426,17 @@ class Evaluator:
         evaluation order, so that first-hit counts (and so ERT and runtime ECDFs) are exact
         for population methods too. The batch's best is recorded after them and raises the
         target signal if any of them reached it."""
-        prior = np.minimum(self.best_f, np.concatenate(([math.inf], np.minimum.accumulate(values)[:-1])))
-        for j in np.flatnonzero(values < prior):
-            self._record(X[j], float(values[j]), first_count + int(j) + 1)
+        if values.size > _SMALL_N:  # a record is a value below every earlier one and the run's best
+            prior = np.minimum(self.best_f, np.concatenate(([math.inf], np.minimum.accumulate(values)[:-1])))
+            records = np.flatnonzero(values < prior).tolist()
+        else:  # a few Python comparisons cost less than the five numpy calls above
+            records, best = [], self.best_f
+            for j, v in enumerate(values.tolist()):
+                if v < best:
+                    records.append(j)
+                    best = v
+        for j in records:
+            self._record(X[j], float(values[j]), first_count + j + 1)
 
     def _nonfinite_batch(self, X: np.ndarray, values: np.ndarray, first_count: int) -> tuple[np.ndarray, int]:
         """Apply the policy to a batch holding NaN or -inf: keep its best finite point, then stop or go on."""
@@ -398,7 +458,7 @@ class Evaluator:
         raise NonFiniteStop(f"{self.problem.name}: objective returned {f} at x = {format_point(x)}", x.copy(), f)
 
     def _check_gradient(self, x: np.ndarray, g: np.ndarray) -> None:
-        if not math.isfinite(g.sum()) and not np.isfinite(g).all():
+        if not math.isfinite(np.add.reduce(g)) and not np.isfinite(g).all():
             raise NonFiniteStop(
                 f"{self.problem.name}: gradient is not finite ({format_point(g)}) at x = {format_point(x)}", x.copy(), g
             )

@@ -299,3 +299,42 @@ def test_target_inside_a_batch_is_hit_at_the_exact_count(sphere):
     # the first hit (evaluation 2) is in the trace; the batch's best is still kept
     np.testing.assert_array_equal(ev.trace[:, 0], [1, 2, 3])
     assert ev.best_f == 0.0
+
+
+def test_bounds_check_holds_for_every_batch_size_and_at_one_ulp(monkeypatch):
+    """The batch bounds check keeps (k, n) copies of the bounds for a few batch sizes; it must
+    give the same answer for new sizes, after the cache is cleared, and for batches too large
+    to cache, down to one ulp outside a bound."""
+    import optframe.evaluator as evaluator_module
+
+    monkeypatch.setattr(evaluator_module, "_BOX_CACHE_ELEMENTS", 40)  # 20 rows of n = 2
+    lower, upper = np.array([-1.0, 2.0]), np.array([1.0, 3.0])
+    ev = Evaluator(optframe.FunctionProblem(lambda X: X.sum(axis=1), lower=lower, upper=upper, vectorized=True))
+    rng = np.random.default_rng(3)
+    for k in [1, 2, 3, 5, 8, 13, 21, 34, 2, 1, 13]:  # more sizes than the cache keeps, and uncached ones
+        X = rng.uniform(lower, upper, (k, 2))
+        X[0] = lower if k % 2 else upper  # exactly on a bound is inside
+        assert ev.batch(X).shape == (k,)
+        for col, bound, towards in [(0, lower, -np.inf), (1, upper, np.inf)]:
+            Y = X.copy()
+            Y[-1, col] = np.nextafter(bound[col], towards)
+            with pytest.raises(OutOfBoundsError, match=f"variable {col} = "):
+                ev.batch(Y)
+    assert len(ev._batch_box) <= evaluator_module._BOX_CACHE_SIZES
+    assert all(k * 2 <= 40 for k in ev._batch_box)
+
+
+@pytest.mark.parametrize("k", [5, 31, 33, 200])
+def test_a_batch_records_the_same_trace_as_one_point_at_a_time(k):
+    """Small batches find their records with a Python loop, large ones with a running minimum:
+    both must give exactly the trace of evaluating the points one by one."""
+    problem = optframe.FunctionProblem(lambda x: float(np.sum(x * x)), lower=[-1, -1], upper=[1, 1])
+    X = np.random.default_rng(k).uniform(-1, 1, (k, 2))
+    one_by_one, batched = Evaluator(problem), Evaluator(problem)
+    one_by_one(np.array([0.9, 0.9]))
+    batched(np.array([0.9, 0.9]))
+    for x in X:
+        one_by_one(x)
+    batched.batch(X)
+    np.testing.assert_array_equal(batched.trace, one_by_one.trace)
+    np.testing.assert_array_equal(batched.best_x, one_by_one.best_x)
