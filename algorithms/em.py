@@ -14,6 +14,8 @@ from optframe.evaluator import Evaluator
 from optframe.params import Params, param
 from optframe.result import Stopping
 
+_TINY = np.finfo(float).tiny  # the smallest normal double: 1 / _TINY is still finite
+
 #: Birbil & Fang's rule of thumb quoted in the paper's Sec. 2.5: 25 iterations per dimension.
 ITERATIONS_PER_DIMENSION = 25
 
@@ -106,7 +108,7 @@ class EM(Algorithm):
         own = p.max_iter if p.max_iter is not None else ITERATIONS_PER_DIMENSION * n
         cap = stopping.iteration_cap(own)
         X, f = initial_population(evaluator, start, p.m, rng)  # kept best first: X[0] is theta^best
-        length = p.delta * float(np.max(upper - lower))
+        length = p.delta * float((upper - lower).max()) if p.local_search != "off" else 0.0
         for it in range(cap):
             if p.target is not None and f[0] <= p.target:
                 return self._outcome("target", f"best f {f[0]:.6g} <= target {p.target:g} after {it} iterations", X, f)
@@ -150,8 +152,8 @@ def best_first(X: np.ndarray, f: np.ndarray, candidate: int | None = None) -> No
     """
     k = int(f.argmin()) if candidate is None else candidate
     if f[k] < f[0]:
-        X[[0, k]] = X[[k, 0]]
-        f[[0, k]] = f[[k, 0]]
+        X[0], X[k] = X[k].copy(), X[0].copy()  # (row copies: cheaper than fancy indexing here)
+        f[0], f[k] = f[k], f[0]
 
 
 def charges(f: np.ndarray, n: int, best: int | None = None) -> np.ndarray:
@@ -166,7 +168,7 @@ def charges(f: np.ndarray, n: int, best: int | None = None) -> np.ndarray:
     if f_best == np.inf:
         return np.ones_like(f)
     diff = f - f_best
-    total = float(diff.sum())
+    total = float(np.add.reduce(diff))
     if not math.isfinite(total):
         finite = np.isfinite(diff)
         total = float(diff[finite].sum())
@@ -185,7 +187,9 @@ def total_force(X: np.ndarray, f: np.ndarray, q: np.ndarray) -> np.ndarray:
     """
     D = X - X[:, None]  # (m, m, n)
     d2 = np.einsum("ijk,ijk->ij", D, D)
-    d2[d2 == 0.0] = np.inf  # the diagonal and coincident points: no force
+    # A point and itself, or two coincident points, have D = 0: with d2 clamped away from 0
+    # their W stays finite (q <= 1), so they add W * 0 = 0 to the force.
+    np.maximum(d2, _TINY, out=d2)
     # W_ij = s_ij q_i q_j / ||theta^j - theta^i||^2 with s_ij = +1 if f_j < f_i (attraction), else -1
     W = np.where(f < f[:, None], q, -q) * (q[:, None] / d2)
     return np.matmul(W[:, None, :], D)[:, 0, :]  # F^i = sum_j W_ij D_ij
@@ -200,19 +204,26 @@ def move(evaluator: Evaluator, X: np.ndarray, f: np.ndarray, F: np.ndarray, rng:
     moved point lies between ``theta`` and that bound. A point with zero total force stays
     put and, like the best point, is not evaluated again.
     """
-    lower, upper = evaluator.lower, evaluator.upper
     m = X.shape[0]
-    norm = np.sqrt((F * F).sum(axis=1))
+    lower, upper = evaluator.bounds_for(m)  # (m, n): no broadcasting in the arithmetic below
+    norm = np.sqrt(np.add.reduce(F * F, axis=1))
     lam = rng.random(m)  # one lambda ~ U(0, 1) per point (drawn for all: a fixed stream)
     lam[0] = 0.0
     norm[0] = 1.0
-    still = norm.min() == 0.0  # rare: a point feels no force (its charge is 0, or the forces cancel)
+    still = np.minimum.reduce(norm) == 0.0  # rare: a point feels no force (its charge is 0, or the forces cancel)
     if still:
         moving = np.flatnonzero(norm > 0.0)[1:]
         norm[norm == 0.0] = 1.0  # F is 0 there: no move
-    bound = np.where(F > 0.0, upper, lower)
-    Y = X + (np.abs(F) * (lam / norm)[:, None]) * (bound - X)
-    Y = project(Y, lower, upper)  # Eq. 8 keeps the box; this only removes rounding
+    # Y = X + (|F| lambda / ||F||) (b - X), computed in place: on a population of ten points
+    # numpy's allocations cost about as much as its arithmetic
+    step = np.abs(F)
+    step *= (lam / norm)[:, None]
+    Y = np.where(F > 0.0, upper, lower)
+    Y -= X
+    Y *= step
+    Y += X
+    np.maximum(Y, lower, out=Y)  # Eq. 8 keeps the box; this projection only removes rounding
+    np.minimum(Y, upper, out=Y)
     if still:
         values = evaluator.batch(Y[moving])
         f[moving] = values

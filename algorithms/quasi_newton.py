@@ -98,11 +98,12 @@ class FixedStep:
                  free: np.ndarray | None) -> Trial | str:
         y = x + self.lam * d
         if self.project:
-            y = project(y, ev.lower, ev.upper)
+            np.maximum(y, ev.lower, out=y)  # project() in place
+            np.minimum(y, ev.upper, out=y)
         elif not (np.all(y >= ev.lower) and np.all(y <= ev.upper)):
             return "the step leaves the box (projection is off: faithful mode)"
         p = y - x
-        if not p.any():
+        if not np.count_nonzero(p):
             return "the projected step is zero (the direction points out of the box at a bound)"
         fy, gy = ev.value_and_grad(y)
         return y, fy, gy, p
@@ -279,12 +280,12 @@ class QuasiNewton:
         identity, skipped, k = True, 0, 0
         while True:
             free = free_variables(x, g, lower, upper) if self.active_set else None
-            gnorm = math.sqrt(float(g @ g)) if free is None else float(np.linalg.norm(g[free]))
+            gnorm = math.sqrt(float(np.dot(g, g))) if free is None else float(np.linalg.norm(g[free]))
             if gnorm < self.gtol:  # Steps 7-8 and 15
                 return Outcome("gtol", f"||g|| = {gnorm:.3g} < {self.gtol:g} after {k} steps{_skips(skipped)}")
             if self.cap is not None and k >= self.cap:
                 return Outcome("max_iter", f"{k} steps, ||g|| = {gnorm:.3g}{_skips(skipped)}")
-            d = -(H @ g) if free is None else feasible_direction(H, g, x, lower, upper, free)  # Steps 6, 14
+            d = -np.dot(H, g) if free is None else feasible_direction(H, g, x, lower, upper, free)  # Steps 6, 14
             if not _finite(d):
                 return Outcome("nonfinite", f"the search direction is not finite after {k} steps "
                                             "(H overflowed, or Step 13 divided by p^T q = 0)")
@@ -307,14 +308,15 @@ class QuasiNewton:
 
     def _updated(self, H: np.ndarray, p: np.ndarray, q: np.ndarray, identity: bool) -> tuple[np.ndarray, bool]:
         """``H_{k+1}`` and whether the update was applied (the safeguards may skip it)."""
+        # (np.dot: the same products as @, at a lower per-call cost on small arrays)
         update = UPDATES[self.update]
-        pq = p @ q
+        pq = np.dot(p, q)
         if self.curvature:
             if not pq > 0.0:  # Eq. 14 fails: the update would lose positive definiteness
                 return H, False
-            H0 = H * (pq / (q @ q)) if self.scale_h0 and identity else H
-            Hq = H0 @ q
-            qHq = q @ Hq
+            H0 = H * (pq / np.dot(q, q)) if self.scale_h0 and identity else H
+            Hq = np.dot(H0, q)
+            qHq = np.dot(q, Hq)
             if not qHq > 0.0:  # only rounding can cause this with H positive definite
                 return H, False
             # (a non-finite H, which only overflow could give, makes d non-finite: the run then ends)
@@ -352,7 +354,7 @@ def feasible_direction(H: np.ndarray, g: np.ndarray, x: np.ndarray, lower: np.nd
 
 def _finite(a: np.ndarray) -> bool:
     """Whether every entry is finite (the sum is a fast test; only a non-finite sum is checked in full)."""
-    return math.isfinite(float(a.sum())) or bool(np.isfinite(a).all())
+    return math.isfinite(float(np.add.reduce(a, axis=None))) or bool(np.isfinite(a).all())
 
 
 def _skips(skipped: int) -> str:
