@@ -175,7 +175,10 @@ def charges(f: np.ndarray, n: int, best: int | None = None) -> np.ndarray:
         diff = np.where(finite, diff, np.inf)
     if total <= 0.0:
         return np.where(np.isfinite(diff), 1.0, 0.0)
-    return np.exp(-n * (diff / total))  # diff / total <= 1: no overflow when total is tiny
+    # -n (diff / total), in place; diff / total <= 1, so no overflow when total is tiny
+    np.divide(diff, total, out=diff)
+    np.multiply(diff, -n, out=diff)
+    return np.exp(diff, out=diff)
 
 
 def total_force(X: np.ndarray, f: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -191,7 +194,8 @@ def total_force(X: np.ndarray, f: np.ndarray, q: np.ndarray) -> np.ndarray:
     # their W stays finite (q <= 1), so they add W * 0 = 0 to the force.
     np.maximum(d2, _TINY, out=d2)
     # W_ij = s_ij q_i q_j / ||theta^j - theta^i||^2 with s_ij = +1 if f_j < f_i (attraction), else -1
-    W = np.where(f < f[:, None], q, -q) * (q[:, None] / d2)
+    W = np.divide(q[:, None], d2, out=d2)
+    W *= np.where(f < f[:, None], q, -q)
     return np.matmul(W[:, None, :], D)[:, 0, :]  # F^i = sum_j W_ij D_ij
 
 
@@ -210,7 +214,7 @@ def move(evaluator: Evaluator, X: np.ndarray, f: np.ndarray, F: np.ndarray, rng:
     lam = rng.random(m)  # one lambda ~ U(0, 1) per point (drawn for all: a fixed stream)
     lam[0] = 0.0
     norm[0] = 1.0
-    still = np.minimum.reduce(norm) == 0.0  # rare: a point feels no force (its charge is 0, or the forces cancel)
+    still = np.count_nonzero(norm) < m  # rare: a point feels no force (its charge is 0, or the forces cancel)
     if still:
         moving = np.flatnonzero(norm > 0.0)[1:]
         norm[norm == 0.0] = 1.0  # F is 0 there: no move

@@ -4,13 +4,13 @@ Targets: at most 10 % over the bare call on a 10-point batch of a 6-D function, 
 2 us per scalar call. Measured as paired minimum times in the same run (see timing.py);
 the figures go to ``extra_info``. Run with ``pytest tests/benchmarks --benchmark-only -s``.
 
-Two 6-D functions: the PUMA 560 IK objective (the paper's 6-D problem) and Hedar's Hartmann 6.
-Neither meets the 10 % batch target on this machine's numpy: the evaluator's floor is about
-3.5-4 us per batch, of which the bounds check is ~2.6 us (per-variable bounds: two comparisons,
-an `and` and an `all`, each a numpy call of ~0.6 us; uniform bounds: a min and a max) and the
-best-point update ~0.6 us (an argmin). That is ~13 % of a 30 us PUMA batch and ~40 % of a 7 us
-Hartmann 6 batch. The asserted bounds are regression guards at the measured level, not the
-issue's target; the scalar-call target (<= 2 us) is met and asserted.
+Two 6-D functions: the PUMA 560 IK objective (the paper's 6-D problem), on which the 10 %
+target is met and asserted (measured 1.08), and Hedar's Hartmann 6, on which it is not (1.34).
+Hartmann 6 costs about 7.7 us per 10-point batch, so 10 % is 0.77 us: less than the bounds check
+alone (two comparisons against cached (k, n) bounds and a byte search, ~1.2 us; see
+Evaluator._inside), before counting, the budget and the best-point update (an argmin). Its
+bound is a regression guard at the measured level. The scalar-call target (<= 2 us) is met and
+asserted.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import pytest
 import optframe
 from timing import paired_min_times
 
-SIX_D = {"ik:puma560": 1.25, "hedar:hartmann6": 1.75}  # problem -> regression guard on the ratio
+SIX_D = {"ik:puma560": 1.10, "hedar:hartmann6": 1.50}  # problem -> bound on the ratio (target; guard)
 
 
 @pytest.mark.parametrize("spec", list(SIX_D))
