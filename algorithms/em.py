@@ -196,7 +196,7 @@ def total_force(X: np.ndarray, f: np.ndarray, q: np.ndarray) -> np.ndarray:
     # W_ij = s_ij q_i q_j / ||theta^j - theta^i||^2 with s_ij = +1 if f_j < f_i (attraction), else -1
     W = np.divide(q[:, None], d2, out=d2)
     W *= np.where(f < f[:, None], q, -q)
-    return np.matmul(W[:, None, :], D)[:, 0, :]  # F^i = sum_j W_ij D_ij
+    return np.vecmat(W, D)  # F^i = sum_j W_ij D_ij
 
 
 def move(evaluator: Evaluator, X: np.ndarray, f: np.ndarray, F: np.ndarray, rng: np.random.Generator) -> np.ndarray:
