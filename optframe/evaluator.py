@@ -54,6 +54,7 @@ from .errors import (
 from .problem import Problem
 
 _SMALL_N = 32  # up to this many numbers a Python loop beats numpy's per-call cost (one point's bounds, batch records)
+_greater_equal, _less_equal = np.greater_equal, np.less_equal  # (bound once: the batch check is hot)
 _BOX_CACHE_ELEMENTS = 1 << 20  # batches up to this many numbers get cached (k, n) bounds
 _BOX_CACHE_SIZES = 8  # batch sizes remembered (a population method uses one or two)
 _FD_STEP = np.finfo(float).eps ** (1 / 3)  # optimal relative step for central differences
@@ -189,7 +190,7 @@ class Evaluator:
     def batch(self, X: np.ndarray) -> np.ndarray:
         """``f`` for a population ``(k, n)``; returns ``(k,)``."""
         # The hot path of every population method: each line here costs on every iteration,
-        # so the helpers are inlined and the bounds check is the cheapest exact one (_inside).
+        # so the helpers are inlined and the bounds check is the cheapest exact one.
         X = np.asarray(X, dtype=float)
         shape = X.shape
         if len(shape) != 2 or shape[1] != self.n:
@@ -206,7 +207,11 @@ class Evaluator:
         if cut:
             X = X[: int(allowed)]
             k = X.shape[0]
-        if not self._inside(X, k):
+        # The bounds check (NaN fails it): comparisons against bounds already shaped like X and
+        # a byte search for a False, about half the cost of ((X >= lower) & (X <= upper)).all(),
+        # whose broadcasting and reduction dominate on small batches (see bounds_for).
+        lower, upper = self._batch_box.get(k) or self.bounds_for(k)
+        if b"\x00" in _greater_equal(X, lower).tobytes() or b"\x00" in _less_equal(X, upper).tobytes():
             self._out_of_bounds(X)
         try:
             values = self._f(X)
@@ -335,17 +340,6 @@ class Evaluator:
             inside = bool(((x >= self.lower) & (x <= self.upper)).all())
         if not inside:
             self._out_of_bounds(x[None, :])
-
-    def _inside(self, X: np.ndarray, k: int) -> bool:
-        """Whether every row of ``X`` lies in the box (NaN fails both comparisons).
-
-        The comparisons are against bounds already shaped like ``X`` (:meth:`bounds_for`), and
-        the test for a False is a byte search: on a 10 x 6 batch this is about half the cost of
-        ``((X >= lower) & (X <= upper)).all()``, whose broadcasting and reduction dominate
-        (see tests/benchmarks/test_evaluator_overhead.py).
-        """
-        box = self._batch_box.get(k) or self.bounds_for(k)
-        return not (b"\x00" in np.greater_equal(X, box[0]).tobytes() or b"\x00" in np.less_equal(X, box[1]).tobytes())
 
     def bounds_for(self, k: int) -> tuple[np.ndarray, np.ndarray]:
         """The bounds as read-only ``(k, n)`` arrays ``(lower, upper)``, for elementwise work on

@@ -5,10 +5,10 @@ Targets: at most 10 % over the bare call on a 10-point batch of a 6-D function, 
 the figures go to ``extra_info``. Run with ``pytest tests/benchmarks --benchmark-only -s``.
 
 Two 6-D functions: the PUMA 560 IK objective (the paper's 6-D problem), on which the 10 %
-target is met and asserted (measured 1.08), and Hedar's Hartmann 6, on which it is not (1.34).
+target is met and asserted (measured 1.08-1.11), and Hedar's Hartmann 6, on which it is not (1.31).
 Hartmann 6 costs about 7.7 us per 10-point batch, so 10 % is 0.77 us: less than the bounds check
 alone (two comparisons against cached (k, n) bounds and a byte search, ~1.2 us; see
-Evaluator._inside), before counting, the budget and the best-point update (an argmin). Its
+Evaluator.batch), before counting, the budget and the best-point update (an argmin). Its
 bound is a regression guard at the measured level. The scalar-call target (<= 2 us) is met and
 asserted.
 """
@@ -32,7 +32,7 @@ def test_batch_overhead_on_a_6d_function(benchmark, spec):
     benchmark(ev.batch, X)
     if benchmark.disabled:
         return
-    bare, counted = paired_min_times(lambda: problem.evaluate(X), lambda: ev.batch(X))
+    bare, counted = paired_min_times(lambda: problem.evaluate(X), lambda: ev.batch(X), rounds=300, inner=20)
     ratio = counted / bare
     benchmark.extra_info.update(bare_us=bare * 1e6, evaluator_us=counted * 1e6, ratio=ratio)
     print(f"\n{spec} 10x6 batch: bare {bare * 1e6:.2f} us, evaluator {counted * 1e6:.2f} us, ratio {ratio:.3f}")
