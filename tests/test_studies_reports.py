@@ -199,3 +199,25 @@ spec = "studytest:nostar"
     assert row["runs"] == 2 and row["f best"] >= 1.0
     assert math.isnan(row["succ 0.1"]) and math.isnan(row["ERT 0.1"])  # nothing to judge against
     assert sorted(p.name for p in rep.plots) == ["tiny_convergence.png", "tiny_ecdf.png"]
+
+
+def test_step_plot_counts_the_last_stages_steps():
+    """Figs. 8-11 plot the error against MDFP's steps: a trace point at evaluation nfev of a
+    two-stage run is step nfev - (evaluations of the first stage) - 1; a one-stage run starts at 0."""
+    from optframe.studies.plots import last_stage_steps
+
+    key = {"study": "s", "algorithm": "a", "problem": "p"}
+    runs = pd.DataFrame([
+        {**key, "repetition": 0, "nfev": 150, "stages": [{"nfev": 100}, {"nfev": 50}]},
+        {**key, "repetition": 1, "nfev": 21, "stages": [{"nfev": 21}]},
+    ])
+    traces = pd.DataFrame([
+        {**key, "repetition": 0, "nfev": 10, "best_f": 1.0},   # found by the first stage
+        {**key, "repetition": 0, "nfev": 101, "best_f": 0.5},  # the last stage's start point: step 0
+        {**key, "repetition": 0, "nfev": 150, "best_f": 0.1},  # its 49th and last step
+        {**key, "repetition": 1, "nfev": 1, "best_f": 2.0},
+        {**key, "repetition": 1, "nfev": 21, "best_f": 0.2},
+    ])
+    steps_runs, steps_traces = last_stage_steps(runs, traces)
+    assert steps_traces["nfev"].tolist() == [-91, 0, 49, 0, 20]
+    assert steps_runs["nfev"].tolist() == [49, 20]

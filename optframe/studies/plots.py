@@ -11,9 +11,10 @@
     the paper's Fig. 7: mean time and success rate against ``k`` for runs whose tolerance is
     ``10^-k`` (the run's ``tolerance`` tag, else its ``stopping.target_gap``).
 ``<study>_step_sizes.png``
-    the paper's Figs. 8-11: per problem, the median error ``f - f*`` against evaluations for
-    each step size (the run's ``step`` tag, else the ``step`` parameter in its algorithm spec).
-    The trace holds ``(nfev, best f)``, so the x axis counts evaluations, not iterations.
+    the paper's Figs. 8-11: per problem, the median error ``f - f*`` against the iterations of
+    the run's last stage (MDFP: one evaluation per step, so step ``k`` is the stage's evaluation
+    ``k + 1``; step 0 is its start point, carrying what earlier stages found), one line per step
+    size (the run's ``step`` tag, else the ``step`` parameter in its algorithm spec).
 
 The last two are written only when the study's runs carry tolerances or step sizes.
 """
@@ -103,9 +104,9 @@ def _reference(problem_runs: pd.DataFrame) -> float:
     return float(f_star.iloc[0]) if len(f_star) else float(problem_runs["fun"].min())
 
 
-def _grid(runs: pd.DataFrame, points: int = 160, log: bool = True) -> np.ndarray:
+def _grid(runs: pd.DataFrame, points: int = 160, log: bool = True, start: float = 1.0) -> np.ndarray:
     top = max(2.0, float(runs["nfev"].max()))
-    g = np.geomspace(1, top, points) if log else np.linspace(1, top, points)
+    g = np.geomspace(start, top, points) if log else np.linspace(start, top, points)
     return np.unique(np.round(g))
 
 
@@ -225,21 +226,38 @@ def _step(row: pd.Series) -> float:
     return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else math.nan
 
 
+def last_stage_steps(runs: pd.DataFrame, traces: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Runs and traces re-counted in steps of each run's last stage, for a stage that costs one
+    evaluation per step after its start point (MDFP): a trace point at evaluation ``nfev`` is
+    step ``nfev - e - 1``, where ``e`` counts the evaluations of the earlier stages (negative
+    steps: what those stages found before the last one started). A run's ``nfev`` becomes the
+    last stage's step count."""
+    def before_last(stages: Any) -> int:
+        return int(sum(s.get("nfev", 0) for s in stages[:-1])) if isinstance(stages, list) and stages else 0
+
+    offset = runs.set_index(KEY)["stages"].map(before_last) + 1
+    index = pd.MultiIndex.from_frame(traces[KEY]) if len(KEY) > 1 else traces[KEY[0]]
+    shifted = traces.assign(nfev=traces["nfev"].to_numpy(float) - offset.reindex(index).to_numpy(float))
+    steps = runs["nfev"].to_numpy(float) - offset.to_numpy(float)
+    return runs.assign(nfev=np.maximum(steps, 1.0)), shifted.dropna(subset=["nfev"])
+
+
 def plot_step_sizes(runs: pd.DataFrame, traces: pd.DataFrame, path: Path) -> bool:
     steps = runs.apply(_step, axis=1) if len(runs) else pd.Series(dtype=float)
     r = runs.assign(step=steps.to_numpy()).dropna(subset=["step"])
     if r.empty:
         return False
+    r, traces = last_stage_steps(r, traces)
     problems = list(dict.fromkeys(r["problem"]))
     fig, axes = _figure(len(problems))
     for ax, prob in zip(axes, problems):
         sub = r[r["problem"] == prob]
-        grid, ref = _grid(sub, log=False), _reference(sub)
+        grid, ref = _grid(sub, log=False, start=0.0), _reference(sub)
         shared = sub.groupby("step")["algorithm"].nunique().max() > 1
         for (step, algo), g in sorted(sub.groupby(["step", "algorithm"], sort=False), key=lambda kv: kv[0]):
             med, _, _ = _band(_curves(g, traces, grid, ref))
             ax.step(grid, med, where="post", label=f"step={step:g}" + (f" ({algo})" if shared else ""))
-        ax.set(yscale="log", title=prob, xlabel="function evaluations (trace: nfev, best f)", ylabel=_ylabel(sub))
+        ax.set(yscale="log", title=prob, xlabel="iterations of the last stage (MDFP steps)", ylabel=_ylabel(sub))
         ax.legend(fontsize="small")
     fig.suptitle("Error for each step size\n(median over runs)", fontsize="medium")
     fig.savefig(path, dpi=100)
