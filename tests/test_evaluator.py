@@ -322,6 +322,11 @@ def test_bounds_check_holds_for_every_batch_size_and_at_one_ulp(monkeypatch):
                 ev.batch(Y)
     assert len(ev._batch_box) <= evaluator_module._BOX_CACHE_SIZES
     assert all(k * 2 <= 40 for k in ev._batch_box)
+    lo, up = ev.bounds_for(7)  # what algorithms get: the bounds in the batch's shape, read-only
+    np.testing.assert_array_equal(lo, np.tile(lower, (7, 1)))
+    np.testing.assert_array_equal(up, np.tile(upper, (7, 1)))
+    with pytest.raises(ValueError):
+        lo[0, 0] = 5.0
 
 
 @pytest.mark.parametrize("k", [5, 31, 33, 200])
