@@ -6,7 +6,8 @@ Sec. 3.2 (the PUMA 560, Eqs. 16-17, Tables 4-5).
 
 Registered problems ``ik:<robot>`` (``ik:puma560``, ``ik:ur5``, ...) build an
 :class:`IKProblem`; the target is given by ``joints=[...]`` (rad, through FK), ``pose=[[...]]``,
-or ``xyz=[...]`` with ``rot=[...]`` (9 numbers, row-major) or ``quat=[w, x, y, z]``. Without
+or ``xyz=[...]`` with ``rot=[...]`` (9 numbers, row-major) or ``quat=[w, x, y, z]``
+(``position_only=True``: any orientation at ``xyz``). Without
 one, the paper's example pose (PUMA 560: theta = 15..65 deg; general 3R: 60, 70, 80 deg) or, for
 the other robots, the configuration with every joint at 30 % of its sampling range.
 """
@@ -38,13 +39,15 @@ def default_joints(arm: Arm) -> np.ndarray:
 def _factory(robot: str):
     def make(joints: Any = None, pose: Any = None, xyz: Any = None, rot: Any = None, quat: Any = None,
              release_limits: bool = False, position: str = "squared", orientation: str = "paper",
-             w_rot: float = 1.0, tol_pos: float = TOL_POS, tol_rot: float = TOL_ROT) -> IKProblem:
+             w_rot: float = 1.0, tol_pos: float = TOL_POS, tol_rot: float = TOL_ROT,
+             position_only: bool = False) -> IKProblem:
         arm = get_robot(robot)
         if joints is None and pose is None and xyz is None:
             joints = default_joints(arm)
         target = make_target(pose, position=xyz, rotation=rot, quaternion=quat, joints=joints, arm=arm)
         return IKProblem(arm, target, position=position, orientation=orientation, w_rot=w_rot,
-                         release_limits=release_limits, tol_pos=tol_pos, tol_rot=tol_rot)
+                         release_limits=release_limits, tol_pos=tol_pos, tol_rot=tol_rot,
+                         position_only=position_only)
 
     make.__name__ = f"ik_{robot}"
     make.__doc__ = f"IK problem of the catalog robot {robot!r} (see optframe.problems.ik)."

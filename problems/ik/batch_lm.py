@@ -102,7 +102,8 @@ class BatchLM:
     max_iter : int
         Iterations allowed to one start before it is replaced.
     w_rot : float
-        Weight of the squared orientation residual (rad^2 against m^2).
+        Weight of the squared orientation residual (rad^2 against m^2); 0 solves for the
+        position only (with ``tol_rot = inf`` in :meth:`solve`).
     release_limits : bool
         Revolute joints wrap on ``[-pi, pi)`` instead of being clipped to their limits.
     lam0, lam_down, lam_up, mu_floor, mu_max : float
@@ -115,8 +116,8 @@ class BatchLM:
                  mu_floor: float = 1e-6, mu_max: float = 1e4):
         if batch < 1 or max_iter < 1:
             raise ValueError("batch and max_iter must be positive")
-        if not w_rot > 0:
-            raise ValueError(f"w_rot must be positive, got {w_rot!r}")
+        if not (w_rot >= 0 and math.isfinite(w_rot)):  # 0: position only
+            raise ValueError(f"w_rot must be a finite non-negative weight, got {w_rot!r}")
         self.arm = arm
         self.n = n = arm.n
         self.batch, self.screen, self.max_iter = int(batch), int(screen), int(max_iter)
@@ -272,7 +273,7 @@ class BatchLM:
         G = pose_map(Td[:3, :3], self._tool_map)
         lam_down, lam_up, floor, mu_max = self.lam_down, self.lam_up, self.mu_floor, self.mu_max
         # Within tolerance implies E <= tol_pos^2 + w tol_rot^2: a cheap test gates the exact one.
-        E_gate = tol[0] ** 2 + w * tol[1] ** 2
+        E_gate = tol[0] ** 2 + (w * tol[1] ** 2 if w > 0 else 0.0)  # (w = 0: position only, tol_rot may be inf)
         out = BatchOutcome(starts=B)
         Qt = self._first_batch(rng, G, Pd)
         if x0 is not None:

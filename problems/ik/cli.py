@@ -1,6 +1,7 @@
 """``optframe ik``: solve a catalog robot's inverse kinematics from the command line.
 
-    optframe ik ROBOT (--pose X Y Z [--rot R11 ... R33 | --quat W X Y Z] | --from-joints T1 ... Tn)
+    optframe ik ROBOT (--pose X Y Z [--rot R11 ... R33 | --quat W X Y Z | --position-only]
+                       | --from-joints T1 ... Tn [--position-only])
                 [--all] [--method SPEC] [--release-limits] [--seed N] [--plot FILE.png]
 
 Joint values are in degrees (``--radians`` to give them in radians; prismatic joints in
@@ -40,11 +41,13 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("robot", nargs="?", help="catalog name (see --list)")
     p.add_argument("--list", action="store_true", help="list the robots of the catalog and exit")
-    p.add_argument("--pose", type=float, nargs=3, metavar=("X", "Y", "Z"), help="target position (m); the target orientation is the identity unless --rot or --quat is given (position-only IK is not supported)")
+    p.add_argument("--pose", type=float, nargs=3, metavar=("X", "Y", "Z"), help="target position (m); the target orientation is the identity unless --rot or --quat is given (or --position-only)")
     rot = p.add_mutually_exclusive_group()
     rot.add_argument("--rot", type=float, nargs=9, metavar="R", help="target rotation R11 R12 ... R33 (row by row)")
     rot.add_argument("--quat", type=float, nargs=4, metavar=("W", "X", "Y", "Z"),
                      help="target rotation as a quaternion")
+    rot.add_argument("--position-only", action="store_true",
+                     help="reach the target position with any orientation (the angle is still reported)")
     p.add_argument("--from-joints", type=float, nargs="+", metavar="T", help="target = FK of these joint values")
     p.add_argument("--radians", action="store_true", help="--from-joints values are radians (default degrees)")
     p.add_argument("--all", action="store_true", help="find all distinct solutions")
@@ -72,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
     target = _target(args, arm)
     result = solve_ik(arm, target, method=args.method, seed=args.seed, tol_pos=args.tol_pos, tol_rot=args.tol_rot,
                       restarts=args.restarts, all_solutions=args.all, release_limits=args.release_limits,
-                      orientation=args.orientation)
+                      orientation=args.orientation, position_only=args.position_only)
     print(json.dumps(result_to_dict(result), indent=1) if args.json else result)
     if args.plot:
         from .plot import plot_solutions

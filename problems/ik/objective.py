@@ -14,7 +14,8 @@ Objective (``position``, ``orientation``, weight ``w = w_rot``)::
 where ``R_d = [d_1, d_2, d_3]``, ``R_h = [h_1, h_2, h_3]`` and ``phi`` is the angle of
 ``R_d^T R_h``. Near a solution the paper's term is about ``phi^4 / 2``, so a small e can hide
 a visible orientation error; success is therefore judged on the position error (m) and the
-angle (rad) separately, never on e.
+angle (rad) separately, never on e. ``position_only=True`` keeps ``dp`` alone (``w = 0``,
+residuals ``P_h - P_d``) and judges the position only: reaching a point with any orientation.
 
 Joint limits
     The arm's limits are the bounds (Eq. 4). With ``release_limits=True`` revolute joints get
@@ -74,6 +75,10 @@ class IKProblem(Problem):
         Replace revolute limits by the periodic box ``[-pi, pi]`` (see the module docstring).
     tol_pos, tol_rot : float
         Tolerances of :meth:`judge` (m and rad).
+    position_only : bool
+        Reach the target's position with any orientation: no orientation term (``w = 0``; a
+        ``w_rot`` other than its default is an error) and no angle tolerance (``tol_rot`` is
+        ignored). The angle is still reported.
     """
 
     def __init__(
@@ -87,9 +92,14 @@ class IKProblem(Problem):
         release_limits: bool = False,
         tol_pos: float = TOL_POS,
         tol_rot: float = TOL_ROT,
+        position_only: bool = False,
         name: str | None = None,
     ):
         arm = get_robot(arm)
+        if position_only:
+            if w_rot not in (0.0, 1.0):
+                raise ValueError(f"position_only=True has no orientation term: w_rot={w_rot!r} would be ignored")
+            w_rot, tol_rot = 0.0, math.inf
         if position not in ("squared", "norm"):
             raise ValueError(f"position must be 'squared' or 'norm', got {position!r}")
         if orientation not in ("paper", "frame"):
@@ -102,6 +112,7 @@ class IKProblem(Problem):
         self.orientation_mode = orientation
         self.w_rot = float(w_rot)
         self.release_limits = bool(release_limits)
+        self.position_only = bool(position_only)
         self.tol_pos, self.tol_rot = float(tol_pos), float(tol_rot)
         lower, upper = arm.lower.copy(), arm.upper.copy()
         #: Variables with period 2 pi over their bounds (revolute joints with released limits).
@@ -179,6 +190,7 @@ class IKProblem(Problem):
     def _residuals(self, X: np.ndarray) -> np.ndarray:
         """Residuals r with e = sum(r**2) (squared position only).
 
+        ``position_only``: ``P_h - P_d`` (3);
         "paper": ``[P_h - P_d, sqrt(w) (d_j . h_j - 1)]`` (6);
         "frame": ``[P_h - P_d, sqrt(w) (h_j - d_j)]`` (12).
         """
@@ -188,6 +200,8 @@ class IKProblem(Problem):
 
     def _residuals_from(self, T: np.ndarray) -> np.ndarray:
         diff = T[:, :3, 3] - self._Pd
+        if self.position_only:
+            return diff
         R = T[:, :3, :3]
         sw = math.sqrt(self.w_rot)
         if self.orientation_mode == "paper":
@@ -204,6 +218,8 @@ class IKProblem(Problem):
         self._need_squared()
         T, Z, P = self.arm.axes(X)
         Jg = geometric_jacobian(T[:, :3, 3], Z, P, self.arm.revolute)
+        if self.position_only:
+            return Jg[:, :3, :]
         R = T[:, :3, :3]
         Zr = Z * self.arm.revolute[:, None]  # (k, n, 3); prismatic joints do not turn h_j
         sw = math.sqrt(self.w_rot)
@@ -309,5 +325,6 @@ class IKProblem(Problem):
     def describe(self) -> dict[str, Any]:
         d = super().describe()
         d.update(arm=self.arm.name, position=self.position_mode, orientation=self.orientation_mode,
-                 w_rot=self.w_rot, release_limits=self.release_limits, tol_pos=self.tol_pos, tol_rot=self.tol_rot)
+                 w_rot=self.w_rot, release_limits=self.release_limits, tol_pos=self.tol_pos, tol_rot=self.tol_rot,
+                 position_only=self.position_only)
         return d

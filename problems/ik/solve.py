@@ -126,15 +126,20 @@ class IKSolver:
     batch, screen, max_iter, w_rot
         Options of :class:`~optframe.problems.ik.batch_lm.BatchLM` (``w_rot`` in m^2 per rad^2,
         tuned on the PUMA 560 and fine for the whole catalog).
+    position_only : bool
+        Reach the target position with any orientation (``w_rot = 0``, no angle tolerance).
     all_batch : int
         Batch size of an all-solutions search (no screening: diverse starts find more basins).
     """
 
     def __init__(self, arm: Arm | str, *, release_limits: bool = False, tol_pos: float = TOL_POS,
                  tol_rot: float = TOL_ROT, restarts: int = DEFAULT_STARTS, batch: int = 8, screen: int = 64,
-                 max_iter: int = 20, w_rot: float = 0.2, all_batch: int = 32):
+                 max_iter: int = 20, w_rot: float = 0.2, all_batch: int = 32, position_only: bool = False):
         self.arm = get_robot(arm)
         self.release_limits = bool(release_limits)
+        self.position_only = bool(position_only)
+        if self.position_only:
+            w_rot, tol_rot = 0.0, math.inf
         self.tol_pos, self.tol_rot = float(tol_pos), float(tol_rot)
         self.restarts = int(restarts)
         self.all_batch = int(all_batch)
@@ -184,7 +189,7 @@ class IKSolver:
             self._all_engine = BatchLM(self.arm, batch=self.all_batch, screen=0, max_iter=e.max_iter,
                                        w_rot=e.w_rot, release_limits=self.release_limits)
         found: list[np.ndarray] = []
-        limit = self.arm.max_solutions
+        limit = None if self.position_only else self.arm.max_solutions  # (the catalog's count is for full poses)
 
         def record(q: np.ndarray) -> bool:
             if not any(same_solution(self.arm, q, other) for other in found):
@@ -193,15 +198,20 @@ class IKSolver:
 
         out = self._all_engine.solve(target.T, rng, tol_pos=self.tol_pos, tol_rot=self.tol_rot,
                                      max_starts=self.restarts, all_solutions=True, polish_pos=POLISH_TOL,
-                                     polish_rot=POLISH_TOL, x0=None if x0 is None else np.asarray(x0, dtype=float),
+                                     polish_rot=math.inf if self.position_only else POLISH_TOL, x0=None if x0 is None else np.asarray(x0, dtype=float),
                                      max_time=max_time, on_solution=record)
         best = found[0] if found else out.best_q
         return self._result(target, found, best, out, t0, "auto")
 
+    def error_key(self, position: float, rotation: float) -> float:
+        """How close a pose is, to rank failed attempts: the position error plus the angle,
+        unless there is no angle tolerance (position-only IK)."""
+        return position + (0.0 if self.position_only else rotation)
+
     def _result(self, target: Target, solutions: list[np.ndarray], q: np.ndarray | None, out: Any, t0: float,
                 method: str) -> IKResult:
         sols = self.describe(target, solutions)
-        sols.sort(key=lambda s: (not s.success, s.position_error + s.rotation_error))
+        sols.sort(key=lambda s: (not s.success, self.error_key(s.position_error, s.rotation_error)))
         if sols:
             main = sols[0]
         elif q is not None:
@@ -214,7 +224,8 @@ class IKSolver:
         elif main is None:
             message = "no configuration evaluated"
         else:
-            message = (f"no configuration within {self.tol_pos:g} m / {self.tol_rot:g} rad found in {out.starts} starts"
+            within = f"{self.tol_pos:g} m" + (" (position only)" if self.position_only else f" / {self.tol_rot:g} rad")
+            message = (f"no configuration within {within} found in {out.starts} starts"
                        f"{' (time limit)' if getattr(out, 'timed_out', False) else ''}; closest pose: position error "
                        f"{main.position_error:.3g} m, angle {main.rotation_error:.3g} rad")
         return IKResult(
@@ -297,6 +308,7 @@ def solve_ik(
     orientation: str = "frame",
     position: str = "squared",
     w_rot: float = 1.0,
+    position_only: bool = False,
 ) -> IKResult:
     """Solve the inverse kinematics of ``arm`` for ``target``.
 
@@ -330,28 +342,39 @@ def solve_ik(
     orientation, position, w_rot
         The objective of other methods (see :class:`IKProblem`); default the well-conditioned
         ``"frame"`` orientation term, ``orientation="paper"`` for the paper's Eq. 2.
+    position_only : bool
+        Reach the target's position with any orientation: no orientation term, ``tol_rot``
+        ignored (the angle is still reported). With ``all_solutions`` only for arms of at most
+        3 joints: a longer arm reaches a point in a continuum of configurations.
     """
     arm = get_robot(arm)
+    extra: dict[str, Any] = {}
+    if position_only:
+        if all_solutions and arm.n > 3:
+            raise ValueError(f"all_solutions with position_only needs an arm of at most 3 joints: {arm.name} has "
+                             f"{arm.n}, so a reachable position has a continuum of configurations")
+        tol_rot, extra = math.inf, {"position_only": True}
     if method == DEFAULT_METHOD:
         solver = _solver(arm, release_limits=release_limits, tol_pos=tol_pos, tol_rot=tol_rot,
-                         restarts=DEFAULT_STARTS if restarts is None else int(restarts))
+                         restarts=DEFAULT_STARTS if restarts is None else int(restarts), **extra)
         return solver.solve(target, seed=seed, all_solutions=all_solutions, x0=x0, max_time=max_time)
     return _solve_with_chain(arm, target, method, seed, tol_pos, tol_rot,
                              DEFAULT_CHAIN_RESTARTS if restarts is None else int(restarts), all_solutions,
-                             release_limits, x0, max_time, max_evals, orientation, position, w_rot)
+                             release_limits, x0, max_time, max_evals, orientation, position, w_rot, position_only)
 
 
 def _solve_with_chain(arm: Arm, target: Any, method: str, seed: SeedLike, tol_pos: float, tol_rot: float,
                       restarts: int, all_solutions: bool, release_limits: bool, x0: Any, max_time: float | None,
-                      max_evals: int, orientation: str, position: str, w_rot: float) -> IKResult:
+                      max_evals: int, orientation: str, position: str, w_rot: float,
+                      position_only: bool) -> IKResult:
     """Run an optframe chain on the IK problem, restarting until success (or ``restarts`` runs)."""
     t0 = time.perf_counter()
     problem = IKProblem(arm, target, position=position, orientation=orientation, w_rot=w_rot,
-                        release_limits=release_limits, tol_pos=tol_pos, tol_rot=tol_rot)
+                        release_limits=release_limits, tol_pos=tol_pos, tol_rot=tol_rot, position_only=position_only)
     chain = as_chain(method)
     local_first = chain.stages[0].role == "local"
     rng = make_rng(seed)
-    solver = IKSolver(arm, release_limits=release_limits, tol_pos=tol_pos, tol_rot=tol_rot)
+    solver = IKSolver(arm, release_limits=release_limits, tol_pos=tol_pos, tol_rot=tol_rot, position_only=position_only)
     lo, span = solver.engine.sample_box
     found: list[np.ndarray] = []
     closest, closest_key = None, math.inf
@@ -369,8 +392,8 @@ def _solve_with_chain(arm: Arm, target: Any, method: str, seed: SeedLike, tol_po
                 found.append(res.x.copy())
             if not all_solutions:
                 break
-        elif err is not None and err.position + err.rotation < closest_key:
-            closest, closest_key = res.x.copy(), err.position + err.rotation
+        elif err is not None and solver.error_key(err.position, err.rotation) < closest_key:
+            closest, closest_key = res.x.copy(), solver.error_key(err.position, err.rotation)
         if time.perf_counter() > deadline:
             stats.timed_out = True
             break
