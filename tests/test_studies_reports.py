@@ -221,3 +221,23 @@ def test_step_plot_counts_the_last_stages_steps():
     steps_runs, steps_traces = last_stage_steps(runs, traces)
     assert steps_traces["nfev"].tolist() == [-91, 0, 49, 0, 20]
     assert steps_runs["nfev"].tolist() == [49, 20]
+
+
+def test_simulated_restarts_are_cocos_bootstrap_and_agree_with_ert():
+    from optframe.studies.plots import simulated_runtimes
+
+    rng = np.random.default_rng(0)
+    # every run hit: the samples are the hit times themselves
+    all_hit = simulated_runtimes(np.array([10.0, 20.0, 30.0]), np.array([50.0, 50.0, 50.0]), rng, 500)
+    assert set(all_hit) <= {10.0, 20.0, 30.0} and len(set(all_hit)) == 3
+    # no run hit: no finite runtime
+    assert np.isinf(simulated_runtimes(np.array([np.nan, np.nan]), np.array([5.0, 7.0]), rng, 10)).all()
+    # a mix: each sample is some failed budgets plus one hit, and the mean tends to ERT
+    hits, totals = np.array([40.0, np.nan, 100.0, np.nan, np.nan]), np.array([60.0, 200.0, 150.0, 300.0, 250.0])
+    samples = simulated_runtimes(hits, totals, np.random.default_rng(1), 200_000)
+    assert abs(samples.mean() / ert(hits, totals) - 1.0) < 0.01
+    # failed budgets are multiples of 50 and the hits are 40 or 100: a sample is 40 or 0 modulo 50
+    assert set(np.unique(samples % 50.0)) <= {0.0, 40.0} and samples.min() == 40.0
+    # reproducible from the generator
+    again = simulated_runtimes(hits, totals, np.random.default_rng(1), 200_000)
+    np.testing.assert_array_equal(samples, again)

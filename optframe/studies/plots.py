@@ -5,8 +5,10 @@
     against function evaluations, one line per algorithm (log-log).
 ``<study>_ecdf.png``
     COCO's runtime ECDF: for each algorithm, the fraction of (problem, target) pairs reached
-    within a budget of ``evaluations / dimension`` (averaged over the runs of each problem, no
-    bootstrap); a cross marks the largest budget used.
+    within a budget of ``evaluations / dimension``. The runtimes of each pair are bootstrapped
+    with COCO's simulated restarts (:func:`simulated_runtimes`, 100 per pair, a fixed seed), so
+    a run that missed the target counts as the restart it would have needed and the curves agree
+    with ERT; a cross marks the largest budget a single run used.
 ``<study>_precision_time.png``
     the paper's Fig. 7: mean time and success rate against ``k`` for runs whose tolerance is
     ``10^-k`` (the run's ``tolerance`` tag, else its ``stopping.target_gap``).
@@ -23,6 +25,7 @@ from __future__ import annotations
 
 import math
 import re
+import zlib
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -152,11 +155,13 @@ def plot_ecdf(runs: pd.DataFrame, traces: pd.DataFrame, targets: Sequence[float]
         order = np.argsort(x, kind="stable")
         x, y = x[order], np.cumsum(w[order])
         finite = np.isfinite(x)
-        budget = float((g["nfev"] / g["n"]).max())
-        top = y[finite][-1] if finite.any() else 0.0
-        line, = ax.step(np.r_[0.5, x[finite], budget], np.r_[0.0, y[finite], top], where="post", label=algo,
-                        **_style(i))
-        ax.plot([budget], [top], "x", color=line.get_color())  # COCO's mark of the largest budget
+        budget = float((g["nfev"] / g["n"]).max())  # of a single run; restarts may go past it
+        xf, yf = x[finite], y[finite]
+        top = yf[-1] if xf.size else 0.0
+        start, end = (min(0.5, float(xf[0])), max(budget, float(xf[-1]))) if xf.size else (0.5, budget)
+        line, = ax.step(np.r_[start, xf, end], np.r_[0.0, yf, top], where="post", label=algo, **_style(i))
+        reached = np.searchsorted(xf, budget, side="right")  # COCO's mark: the curve at the largest budget
+        ax.plot([budget], [yf[reached - 1] if reached else 0.0], "x", color=line.get_color())
     ax.set(xscale="log", ylim=(-0.02, 1.02), xlabel="function evaluations / dimension",
            ylabel="fraction of (problem, target) pairs",
            title=f"Runtime ECDF, targets |f - f*| <= {', '.join(f'{t:g}' for t in targets)}")
@@ -168,17 +173,46 @@ def plot_ecdf(runs: pd.DataFrame, traces: pd.DataFrame, targets: Sequence[float]
     return True
 
 
+_RESTART_SAMPLES = 100  # simulated runtimes per (problem, target) pair, as COCO draws them
+
+
+def simulated_runtimes(hits: np.ndarray, totals: np.ndarray, rng: np.random.Generator,
+                       samples: int = _RESTART_SAMPLES) -> np.ndarray:
+    """COCO's simulated restarts: runtimes of an algorithm restarted until it reaches a target.
+
+    ``hits`` are the runs' evaluations at their first hit (NaN: never), ``totals`` their
+    evaluations in all. A sample draws runs uniformly with replacement until one that hit:
+    the evaluations of the failed draws plus that run's hit time. Drawing until a success is a
+    geometric number of failures, each a uniform failed run, then a uniform successful run.
+    No run hit: every sample is ``inf``. The mean tends to ERT (Hansen et al., COCO).
+    """
+    hit = ~np.isnan(hits)
+    if not hit.any():
+        return np.full(samples, np.inf)
+    success_times, failed_totals = hits[hit], totals[~hit]
+    runtimes = success_times[rng.integers(0, success_times.size, samples)]
+    if failed_totals.size:
+        failures = rng.geometric(hit.mean(), samples) - 1
+        owner = np.repeat(np.arange(samples), failures)
+        drawn = failed_totals[rng.integers(0, failed_totals.size, owner.size)]
+        runtimes = runtimes + np.bincount(owner, weights=drawn, minlength=samples)
+    return runtimes
+
+
 def _ecdf_points(g: pd.DataFrame, hits: pd.DataFrame, targets: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
-    """Runtimes (evaluations / n; inf when never reached) with weights that make each
-    (problem, target) pair count once, whatever its number of runs."""
+    """Simulated-restart runtimes (evaluations / n; inf when no run reached the target) with
+    weights that make each (problem, target) pair count once. Seeded per algorithm, so a plot
+    is the same on every run of the report."""
     xs, ws = [], []
     n_pairs = g["problem"].nunique() * len(targets)
+    rng = np.random.default_rng(zlib.crc32(str(g["algorithm"].iloc[0]).encode()))
     for _, pg in g.groupby("problem", sort=False):
         h = hits.loc[pd.MultiIndex.from_frame(pg[KEY])]
-        dim = pg["n"].to_numpy(float)
+        dim = float(pg["n"].iloc[0])
+        totals = pg["nfev"].to_numpy(float)
         for t in targets:
-            xs.append(np.where(np.isnan(h[t].to_numpy(float)), np.inf, h[t].to_numpy(float) / dim))
-            ws.append(np.full(len(pg), 1.0 / (len(pg) * n_pairs)))
+            xs.append(simulated_runtimes(h[t].to_numpy(float), totals, rng) / dim)
+            ws.append(np.full(_RESTART_SAMPLES, 1.0 / (_RESTART_SAMPLES * n_pairs)))
     return np.concatenate(xs), np.concatenate(ws)
 
 
@@ -264,4 +298,5 @@ def plot_step_sizes(runs: pd.DataFrame, traces: pd.DataFrame, path: Path) -> boo
     return True
 
 
-__all__ = ["GROUP", "plot_convergence", "plot_ecdf", "plot_precision_time", "plot_step_sizes", "write_plots"]
+__all__ = ["GROUP", "plot_convergence", "plot_ecdf", "plot_precision_time", "plot_step_sizes", "simulated_runtimes",
+           "write_plots"]
