@@ -181,11 +181,7 @@ class Evaluator:
         self._check_point(x)
         f = float(self._user(self._f, x[None, :])[0])
         self.nfev += 1
-        if f != f or f == -math.inf:
-            f = self._nonfinite_value(x, f)
-        if f < self.scope_f:
-            self._improve(x, f, self.nfev)
-        return f
+        return self._settle(x, f)
 
     def batch(self, X: np.ndarray) -> np.ndarray:
         """``f`` for a population ``(k, n)``; returns ``(k,)``."""
@@ -255,10 +251,7 @@ class Evaluator:
         f, g = self._single(f), self._single_gradient(g)
         self.nfev += 1
         self.njev += 1
-        if f != f or f == -math.inf:
-            f = self._nonfinite_value(x, f)
-        if f < self.scope_f:
-            self._improve(x, f, self.nfev)
+        f = self._settle(x, f)
         self._check_gradient(x, g)
         return f, g
 
@@ -283,10 +276,7 @@ class Evaluator:
             raise ShapeError(f"{self.problem.name}: residual Jacobian has shape {J.shape}, expected ({r.size}, {self.n})")
         self.nfev += 1
         self.njev += 1
-        if f != f or f == -math.inf:
-            f = self._nonfinite_value(x, f)
-        if f < self.scope_f:
-            self._improve(x, f, self.nfev)
+        self._settle(x, f)
         if not math.isfinite(r.sum() + J.sum()) and not (np.isfinite(r).all() and np.isfinite(J).all()):
             raise NonFiniteStop(f"{self.problem.name}: residuals or their Jacobian are not finite at x = {format_point(x)}",
                                 x.copy(), r)
@@ -384,6 +374,15 @@ class Evaluator:
     def _objective_error(self, exc: Exception, X: np.ndarray) -> ObjectiveError:
         where = f"x = {format_point(X[0])}" + (f" (in a batch of {X.shape[0]})" if X.shape[0] > 1 else "")
         return ObjectiveError(f"{self.problem.name}: objective raised {type(exc).__name__}: {exc} at {where}", X[0])
+
+    def _settle(self, x: np.ndarray, f: float) -> float:
+        """The value of the point just counted, through the policy: NaN or -inf stops the run
+        (or becomes +inf), and a new best is recorded at the current count."""
+        if f != f or f == -math.inf:
+            f = self._nonfinite_value(x, f)
+        if f < self.scope_f:
+            self._improve(x, f, self.nfev)
+        return f
 
     def _improve(self, x: np.ndarray, f: float, count: int) -> None:
         """A new best of the current scope, and perhaps of the whole run (scope_f >= best_f)."""

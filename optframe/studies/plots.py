@@ -270,8 +270,8 @@ def last_stage_steps(runs: pd.DataFrame, traces: pd.DataFrame) -> tuple[pd.DataF
         return int(sum(s.get("nfev", 0) for s in stages[:-1])) if isinstance(stages, list) and stages else 0
 
     offset = runs.set_index(KEY)["stages"].map(before_last) + 1
-    index = pd.MultiIndex.from_frame(traces[KEY]) if len(KEY) > 1 else traces[KEY[0]]
-    shifted = traces.assign(nfev=traces["nfev"].to_numpy(float) - offset.reindex(index).to_numpy(float))
+    shifted = traces.assign(nfev=traces["nfev"].to_numpy(float)
+                            - offset.reindex(pd.MultiIndex.from_frame(traces[KEY])).to_numpy(float))
     steps = runs["nfev"].to_numpy(float) - offset.to_numpy(float)
     return runs.assign(nfev=np.maximum(steps, 1.0)), shifted.dropna(subset=["nfev"])
 

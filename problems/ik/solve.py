@@ -348,15 +348,14 @@ def solve_ik(
         3 joints: a longer arm reaches a point in a continuum of configurations.
     """
     arm = get_robot(arm)
-    extra: dict[str, Any] = {}
     if position_only:
         if all_solutions and arm.n > 3:
             raise ValueError(f"all_solutions with position_only needs an arm of at most 3 joints: {arm.name} has "
                              f"{arm.n}, so a reachable position has a continuum of configurations")
-        tol_rot, extra = math.inf, {"position_only": True}
+        tol_rot = math.inf
     if method == DEFAULT_METHOD:
         solver = _solver(arm, release_limits=release_limits, tol_pos=tol_pos, tol_rot=tol_rot,
-                         restarts=DEFAULT_STARTS if restarts is None else int(restarts), **extra)
+                         restarts=DEFAULT_STARTS if restarts is None else int(restarts), position_only=position_only)
         return solver.solve(target, seed=seed, all_solutions=all_solutions, x0=x0, max_time=max_time)
     return _solve_with_chain(arm, target, method, seed, tol_pos, tol_rot,
                              DEFAULT_CHAIN_RESTARTS if restarts is None else int(restarts), all_solutions,
