@@ -4,7 +4,7 @@ Targets:
 
 * one EM run with m = 10 and 30 iterations on a 2-D Hedar function (Booth, Table 2's function),
   without the local search: median at most 1 ms (the paper reports 0.31 s in Matlab 6.5).
-  Asserted, and at the edge on this machine: medians of 1.00-1.06 ms, minima 0.98-0.99 ms. An
+  Asserted, and missed by a little on this machine: medians of 1.04-1.07 ms, minima 0.98-0.99 ms. An
   iteration is about 31 us: ~22 us of numpy calls for Eqs. 6-8 (some 35 calls on arrays of
   10-200 numbers, 0.3-1.8 us each, whatever their size) and ~7 us for the batch of 9 values;
   a compiled kernel would take the 22 us to ~2 us (a numba prototype did), at the price of
