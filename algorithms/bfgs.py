@@ -4,13 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
-from optframe.algorithm import Algorithm, Outcome, Start
-from optframe.evaluator import Evaluator
-from optframe.result import Stopping
-
-from .quasi_newton import LineSearchParams, run_line_search_method
+from .quasi_newton import BFGS_UPDATE, LineSearchMethod, LineSearchParams
 
 
 @dataclass(frozen=True)
@@ -18,7 +12,7 @@ class BFGSParams(LineSearchParams):
     pass
 
 
-class BFGS(Algorithm):
+class BFGS(LineSearchMethod[BFGSParams]):
     """BFGS quasi-Newton method with a strong-Wolfe line search, in a box.
 
     ``d = -H g``, a strong-Wolfe line search along ``d``
@@ -30,14 +24,9 @@ class BFGS(Algorithm):
 
     Bounds, stopping and the parameters (``gtol``, ``max_iter``, ``c1``, ``c2``, ``max_ls``,
     ``scale_h0``) are those of the shared driver,
-    :func:`~optframe.algorithms.quasi_newton.run_line_search_method`.
+    :func:`~optframe.algorithms.quasi_newton.run_line_search_method`; the class differs from
+    its sibling only in its update object.
     """
 
     name = "bfgs"
-    Params = BFGSParams
-    role = "local"
-    stochastic = False
-    needs_finite_bounds = False
-
-    def run(self, evaluator: Evaluator, start: Start, rng: np.random.Generator, stopping: Stopping) -> Outcome:
-        return run_line_search_method(self.name, "bfgs", self.params, evaluator, start, stopping)
+    update = BFGS_UPDATE

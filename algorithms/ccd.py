@@ -8,13 +8,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from optframe.algorithm import Algorithm, Outcome, Start
+from optframe.algorithm import Algorithm, Outcome, Start, start_point
 from optframe.bounds import project
 from optframe.evaluator import Evaluator
 from optframe.params import Params, param
 from optframe.result import Stopping
-
-from .quasi_newton import start_point
 
 #: Name of the optional problem hook: ``problem.ccd_update(x, i) -> new value of x[i]``.
 HOOK = "ccd_update"
@@ -31,7 +29,7 @@ class CCDParams(Params):
     use_hook: bool = param(True, "use the problem's closed-form ccd_update(x, i) when it offers one")
 
 
-class CCD(Algorithm):
+class CCD(Algorithm[CCDParams]):
     """Cyclic coordinate descent: one bounded 1-D minimisation per coordinate, in turn.
 
     A sweep visits ``i = 1, ..., n``; for each it minimises ``t -> f(x_1, ..., t, ..., x_n)``
@@ -67,7 +65,6 @@ class CCD(Algorithm):
     """
 
     name = "ccd"
-    Params = CCDParams
     role = "local"
     stochastic = False
     needs_finite_bounds = False

@@ -34,7 +34,7 @@ class EMParams(Params):
     lsiter: int = param(10, "LSITER: trial points per coordinate in the local search", low=1)
 
 
-class EM(Algorithm):
+class EM(Algorithm[EMParams]):
     """Electromagnetism-like mechanism (Birbil & Fang 2003; Yin, Wang & Wei 2011, Eqs. 5-8).
 
     A population of ``m`` points is attracted towards better points and repelled by worse ones.
@@ -95,7 +95,6 @@ class EM(Algorithm):
     """
 
     name = "em"
-    Params = EMParams
     role = "global"
     stochastic = True
     needs_finite_bounds = True

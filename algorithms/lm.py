@@ -6,13 +6,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from optframe.algorithm import Algorithm, Outcome, Start
+from optframe.algorithm import Algorithm, Outcome, Start, start_point
 from optframe.bounds import project
 from optframe.evaluator import Evaluator
 from optframe.params import Params, param
 from optframe.result import Stopping
-
-from .quasi_newton import start_point
 
 
 @dataclass(frozen=True)
@@ -28,7 +26,7 @@ class LMParams(Params):
     mu_max: float = param(1e16, "damping beyond which the run stalls (no descent step exists)", low=0, low_open=True)
 
 
-class LevenbergMarquardt(Algorithm):
+class LevenbergMarquardt(Algorithm[LMParams]):
     """Levenberg-Marquardt on the problem's residuals, with bounds by projection.
 
     Each iteration solves ``(J^T J + mu I) dx = -J^T r`` (Levenberg 1944; Marquardt 1963) for
@@ -68,7 +66,6 @@ class LevenbergMarquardt(Algorithm):
     """
 
     name = "lm"
-    Params = LMParams
     role = "local"
     stochastic = False
     needs_finite_bounds = False

@@ -6,12 +6,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from optframe.algorithm import Algorithm, Outcome, Start
+from optframe.algorithm import Algorithm, Outcome, Start, require_stop_rule, start_point
 from optframe.evaluator import Evaluator
 from optframe.params import Params, param
 from optframe.result import Stopping
 
-from .quasi_newton import FixedStep, QuasiNewton, require_cap, start_point
+from .quasi_newton import DFP_UPDATE, FixedStep, QuasiNewton
 
 
 @dataclass(frozen=True)
@@ -26,7 +26,7 @@ class MDFPParams(Params):
     faithful: bool = param(False, "reproduce Steps 1-17 as printed: turns curvature and project off")
 
 
-class MDFP(Algorithm):
+class MDFP(Algorithm[MDFPParams]):
     """Modified DFP with one fixed random step (Yin, Wang & Wei 2011, Steps 1-17, Eqs. 13-15).
 
     From ``x^(1)`` (Step 1) with ``H_1 = I`` (Step 2) and one step ``lambda`` drawn once per run
@@ -61,7 +61,7 @@ class MDFP(Algorithm):
     * a non-finite search direction ends the run with reason ``"nonfinite"`` in every mode
       (in the paper's Matlab loop ``NaN >= epsilon`` is false, so it would end there too).
 
-    No start point: the box centre (see :func:`~optframe.algorithms.quasi_newton.start_point`);
+    No start point: the box centre (see :func:`optframe.algorithm.start_point`);
     a population: its best point (chain option ``top=k`` refines several).
 
     Parameters
@@ -79,7 +79,6 @@ class MDFP(Algorithm):
     """
 
     name = "mdfp"
-    Params = MDFPParams
     role = "local"
     stochastic = True
     needs_finite_bounds = False
@@ -89,9 +88,9 @@ class MDFP(Algorithm):
         x0 = start_point(evaluator, start)
         lam = p.step if p.step is not None else draw_step(rng)
         cap = stopping.iteration_cap(p.max_iter)
-        require_cap(self.name, cap, evaluator)
+        require_stop_rule(evaluator, self.name, cap)
         loop = QuasiNewton(
-            update="dfp",
+            update=DFP_UPDATE,
             step=FixedStep(lam, project=p.project and not p.faithful),
             gtol=stopping.gradient_tolerance(p.gtol),
             cap=cap,

@@ -4,8 +4,9 @@ A quasi-Newton method keeps an approximation ``H`` of the inverse Hessian, steps
 ``d = -H g`` and corrects ``H`` from the step ``p = x_{k+1} - x_k`` and the gradient change
 ``q = g_{k+1} - g_k``. The three registered methods differ only in two strategies:
 
-* the **inverse-Hessian update**: :func:`dfp_update` (Yin, Wang & Wei 2011, Eq. 13 and Step 13
-  of MDFP) or :func:`bfgs_update`;
+* the **inverse-Hessian update**, an :class:`InverseHessianUpdate` object (in the spirit of
+  scipy's ``HessianUpdateStrategy``): :data:`DFP_UPDATE` (Yin, Wang & Wei 2011, Eq. 13 and
+  Step 13 of MDFP) or :data:`BFGS_UPDATE`;
 * the **step rule**: :class:`FixedStep` (the paper's fixed step ``lambda``, MDFP Step 9) or
   :class:`WolfeLineSearch` (a strong-Wolfe line search, the standard DFP and BFGS).
 
@@ -15,28 +16,32 @@ segment of ``x + a d`` and, with the active-set option, fixes the variables that
 bound with the gradient pointing out of the box, so the step is a descent step of the free
 variables.
 
+A step rule returns the accepted :class:`Step` or a :class:`StepFailure` saying why it found
+none (a value, as scipy's line search reports ``alpha=None``), never a bare string.
+
 Every function value and gradient goes through the evaluator (``value_and_grad``: one
 evaluation and one gradient call per trial point), so counts, budget and best point are exact.
 """
 
 from __future__ import annotations
 
+import abc
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
+from typing import ClassVar, NamedTuple, TypeVar
 
 import numpy as np
 
-from optframe.algorithm import Outcome, Start
+from optframe.algorithm import Algorithm, Outcome, Start, require_stop_rule, start_point
 from optframe.bounds import project
 from optframe.errors import ParameterError
 from optframe.evaluator import Evaluator
 from optframe.params import Params, param
 from optframe.result import Stopping
 
-#: An inverse-Hessian update from its ingredients ``(H, p, Hq, p^T q, q^T H q) -> H_new``
-#: (the loop computes the scalars once, for the safeguards and the update).
-InverseUpdate = Callable[[np.ndarray, np.ndarray, np.ndarray, float, float], np.ndarray]
+__all__ = ["BFGS_UPDATE", "DFP_UPDATE", "FixedStep", "InverseHessianUpdate", "LineSearchMethod", "LineSearchParams",
+           "QuasiNewton", "Step", "StepFailure", "WolfeLineSearch", "bfgs_update", "dfp_update",
+           "max_feasible_step", "start_point"]
 
 
 # --------------------------------------------------------------------- updates
@@ -71,14 +76,68 @@ def bfgs_update(H: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:
     return bfgs_from(H, p, Hq, p @ q, q @ Hq)
 
 
-#: Update name -> update from its ingredients.
-UPDATES: dict[str, InverseUpdate] = {"dfp": dfp_from, "bfgs": bfgs_from}
+class InverseHessianUpdate(abc.ABC):
+    """An inverse-Hessian update rule, ``H_{k+1}`` from ``H_k``, the step ``p`` and the gradient
+    change ``q`` (the role of scipy's ``HessianUpdateStrategy``; the loop keeps ``H``).
+
+    :meth:`apply` takes the ingredients the loop has already computed for its safeguards
+    (``Hq = H q``, ``p^T q``, ``q^T H q``), so each product is formed once.
+    """
+
+    name: ClassVar[str]
+
+    @abc.abstractmethod
+    def apply(self, H: np.ndarray, p: np.ndarray, Hq: np.ndarray, pq: float, qHq: float) -> np.ndarray:
+        """``H_{k+1}`` from ``H``, ``p``, ``Hq = H q``, ``p^T q`` and ``q^T H q``."""
+
+    def update(self, H: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """``H_{k+1}`` from ``H``, ``p`` and ``q`` (no safeguard)."""
+        Hq = H @ q
+        return self.apply(H, p, Hq, p @ q, q @ Hq)
+
+    def __repr__(self) -> str:
+        return f"<{self.name} inverse-Hessian update>"
+
+
+class DFPUpdate(InverseHessianUpdate):
+    """The DFP update of Eq. 13 (Step 13 of MDFP): :func:`dfp_from`."""
+
+    name = "dfp"
+
+    def apply(self, H: np.ndarray, p: np.ndarray, Hq: np.ndarray, pq: float, qHq: float) -> np.ndarray:
+        return dfp_from(H, p, Hq, pq, qHq)
+
+
+class BFGSUpdate(InverseHessianUpdate):
+    """The BFGS inverse update (Nocedal & Wright 2006, Eq. 6.17): :func:`bfgs_from`."""
+
+    name = "bfgs"
+
+    def apply(self, H: np.ndarray, p: np.ndarray, Hq: np.ndarray, pq: float, qHq: float) -> np.ndarray:
+        return bfgs_from(H, p, Hq, pq, qHq)
+
+
+DFP_UPDATE = DFPUpdate()
+BFGS_UPDATE = BFGSUpdate()
+#: The updates by name (a shorthand accepted by :class:`QuasiNewton`).
+UPDATES: dict[str, InverseHessianUpdate] = {u.name: u for u in (DFP_UPDATE, BFGS_UPDATE)}
 
 
 # --------------------------------------------------------------------- step rules
-#: What a step rule returns: the accepted point ``(x_new, f(x_new), grad f(x_new), x_new - x)``,
-#: or a string saying why it found none.
-Trial = tuple  # tuple[np.ndarray, float, np.ndarray, np.ndarray]
+class Step(NamedTuple):
+    """The point a step rule accepted: ``x_new``, ``f(x_new)``, ``grad f(x_new)`` and ``p = x_new - x``."""
+
+    x: np.ndarray
+    f: float
+    g: np.ndarray
+    p: np.ndarray
+
+
+@dataclass(frozen=True)
+class StepFailure:
+    """A step rule found no acceptable point; ``reason`` says why (it goes into the message)."""
+
+    reason: str
 
 
 @dataclass(frozen=True)
@@ -95,18 +154,18 @@ class FixedStep:
     project: bool = True
 
     def __call__(self, ev: Evaluator, x: np.ndarray, f: float, g: np.ndarray, d: np.ndarray,
-                 free: np.ndarray | None) -> Trial | str:
+                 free: np.ndarray | None) -> Step | StepFailure:
         y = x + self.lam * d
         if self.project:
             np.maximum(y, ev.lower, out=y)  # project() in place
             np.minimum(y, ev.upper, out=y)
         elif not (np.all(y >= ev.lower) and np.all(y <= ev.upper)):
-            return "the step leaves the box (projection is off: faithful mode)"
+            return StepFailure("the step leaves the box (projection is off: faithful mode)")
         p = y - x
         if not np.count_nonzero(p):
-            return "the projected step is zero (the direction points out of the box at a bound)"
+            return StepFailure("the projected step is zero (the direction points out of the box at a bound)")
         fy, gy = ev.value_and_grad(y)
-        return y, fy, gy, p
+        return Step(y, fy, gy, p)
 
 
 @dataclass(frozen=True)
@@ -126,13 +185,13 @@ class WolfeLineSearch:
     max_trials: int = 20
 
     def __call__(self, ev: Evaluator, x: np.ndarray, f: float, g: np.ndarray, d: np.ndarray,
-                 free: np.ndarray | None) -> Trial | str:
+                 free: np.ndarray | None) -> Step | StepFailure:
         slope0 = float(g @ d)
         if not slope0 < 0.0:
-            return "the search direction is not a descent direction"
+            return StepFailure("the search direction is not a descent direction")
         a_max = max_feasible_step(x, d, ev.lower, ev.upper)
         if not a_max > 0.0:
-            return "no feasible step along the search direction"
+            return StepFailure("no feasible step along the search direction")
         search = _Search(ev, x, f, d, slope0, self.c1, self.c2, self.max_trials)
         return search.run(min(1.0, a_max), a_max)
 
@@ -144,15 +203,15 @@ class _Search:
                  c1: float, c2: float, max_trials: int):
         self.ev, self.x, self.f0, self.d, self.slope0 = ev, x, f0, d, slope0
         self.c1, self.c2, self.left = c1, c2, max_trials
-        self.best: Trial | None = None  # the lowest trial with sufficient decrease
+        self.best: Step | None = None  # the lowest trial with sufficient decrease
 
-    def phi(self, a: float) -> tuple[float, float, Trial]:
+    def phi(self, a: float) -> tuple[float, float, Step]:
         """``f(x + a d)`` and its slope ``g^T d`` (the point is projected to remove rounding)."""
         y = project(self.x + a * self.d, self.ev.lower, self.ev.upper)
         fy, gy = self.ev.value_and_grad(y)
         self.left -= 1
-        trial = (y, fy, gy, y - self.x)
-        if self.armijo(a, fy) and (self.best is None or fy < self.best[1]):
+        trial = Step(y, fy, gy, y - self.x)
+        if self.armijo(a, fy) and (self.best is None or fy < self.best.f):
             self.best = trial
         return fy, float(gy @ self.d), trial
 
@@ -162,12 +221,12 @@ class _Search:
     def curvature(self, slope: float) -> bool:
         return abs(slope) <= -self.c2 * self.slope0
 
-    def fallback(self) -> Trial | str:
+    def fallback(self) -> Step | StepFailure:
         if self.best is not None:
             return self.best
-        return "the line search found no decrease"
+        return StepFailure("the line search found no decrease")
 
-    def run(self, a: float, a_max: float) -> Trial | str:
+    def run(self, a: float, a_max: float) -> Step | StepFailure:
         a_prev, f_prev, s_prev = 0.0, self.f0, self.slope0
         first = True
         while self.left > 0:
@@ -184,7 +243,7 @@ class _Search:
             a = min(2.0 * a, a_max)
         return self.fallback()
 
-    def zoom(self, a_lo: float, f_lo: float, s_lo: float, a_hi: float, f_hi: float, s_hi: float) -> Trial | str:
+    def zoom(self, a_lo: float, f_lo: float, s_lo: float, a_hi: float, f_hi: float, s_hi: float) -> Step | StepFailure:
         while self.left > 0:
             width = abs(a_hi - a_lo)
             if width <= 1e-14 * max(1.0, abs(a_lo)):
@@ -239,8 +298,8 @@ class QuasiNewton:
 
     Parameters
     ----------
-    update : {"dfp", "bfgs"}
-        Inverse-Hessian update, :func:`dfp_from` (Eq. 13) or :func:`bfgs_from`.
+    update : InverseHessianUpdate or {"dfp", "bfgs"}
+        Inverse-Hessian update, :data:`DFP_UPDATE` (Eq. 13) or :data:`BFGS_UPDATE` (or its name).
     step : FixedStep or WolfeLineSearch
         The step rule.
     gtol : float
@@ -261,7 +320,7 @@ class QuasiNewton:
         When the step rule fails with ``H != I``, reset ``H = I`` and try once more.
     """
 
-    update: str
+    update: InverseHessianUpdate
     step: FixedStep | WolfeLineSearch
     gtol: float
     cap: int | None
@@ -269,6 +328,12 @@ class QuasiNewton:
     active_set: bool = False
     scale_h0: bool = False
     restart: bool = False
+
+    def __post_init__(self) -> None:
+        if isinstance(self.update, str):  # the shorthand: an update by its name
+            if self.update not in UPDATES:
+                raise ParameterError(f"unknown inverse-Hessian update {self.update!r}; valid: {', '.join(UPDATES)}")
+            object.__setattr__(self, "update", UPDATES[self.update])
 
     def run(self, ev: Evaluator, x0: np.ndarray) -> Outcome:
         """Minimise from ``x0`` (inside the box); returns why the loop ended (``k`` steps in the message)."""
@@ -290,11 +355,11 @@ class QuasiNewton:
                 return Outcome("nonfinite", f"the search direction is not finite after {k} steps "
                                             "(H overflowed, or Step 13 divided by p^T q = 0)")
             trial = self.step(ev, x, f, g, d, free)  # Step 9 (and 10)
-            if isinstance(trial, str):
+            if isinstance(trial, StepFailure):
                 if self.restart and not identity:
                     H, identity = np.eye(n), True
                     continue
-                return Outcome("stalled", f"{trial} after {k} steps, ||g|| = {gnorm:.3g}")
+                return Outcome("stalled", f"{trial.reason} after {k} steps, ||g|| = {gnorm:.3g}")
             y, fy, gy, p = trial  # p: Step 12
             q = gy - g  # Step 11
             if free is not None:
@@ -309,7 +374,7 @@ class QuasiNewton:
     def _updated(self, H: np.ndarray, p: np.ndarray, q: np.ndarray, identity: bool) -> tuple[np.ndarray, bool]:
         """``H_{k+1}`` and whether the update was applied (the safeguards may skip it)."""
         # (np.dot: the same products as @, at a lower per-call cost on small arrays)
-        update = UPDATES[self.update]
+        update = self.update.apply
         pq = np.dot(p, q)
         if self.curvature:
             if not pq > 0.0:  # Eq. 14 fails: the update would lose positive definiteness
@@ -361,28 +426,6 @@ def _skips(skipped: int) -> str:
     return f" ({skipped} updates skipped by the curvature safeguard)" if skipped else ""
 
 
-def start_point(ev: Evaluator, start: Start) -> np.ndarray:
-    """Where a local method starts: the best start point, or without one the box centre.
-
-    The centre is ``(l + u) / 2`` where both bounds are finite; along a variable with an
-    infinite bound it is the point of ``[l, u]`` nearest to 0. (A deterministic choice, so a
-    local method without a start point does not depend on the seed.)
-    """
-    x = start.best()
-    if x is not None:
-        return x
-    lower, upper = ev.lower, ev.upper
-    finite = np.isfinite(lower) & np.isfinite(upper)
-    centre = np.where(finite, 0.5 * (np.where(finite, lower, 0.0) + np.where(finite, upper, 0.0)), 0.0)
-    return project(centre, lower, upper)
-
-
-def require_cap(name: str, cap: int | None, ev: Evaluator) -> None:
-    """A loop with no iteration cap needs a budget or a time limit to end."""
-    if cap is None and math.isinf(ev.remaining) and ev.max_time is None:
-        raise ParameterError(f"{name} with max_iter=None never stops by itself: give max_evals, max_time or max_iter")
-
-
 # --------------------------------------------------------------------- DFP and BFGS
 @dataclass(frozen=True)
 class LineSearchParams(Params):
@@ -403,8 +446,8 @@ class LineSearchParams(Params):
             raise ParameterError(f"{type(self).__qualname__}: need c1 < c2, got c1 = {self.c1!r}, c2 = {self.c2!r}")
 
 
-def run_line_search_method(name: str, update: str, params: LineSearchParams, evaluator: Evaluator,
-                           start: Start, stopping: Stopping) -> Outcome:
+def run_line_search_method(name: str, update: InverseHessianUpdate, params: LineSearchParams,
+                           evaluator: Evaluator, start: Start, stopping: Stopping) -> Outcome:
     """DFP or BFGS: the shared loop with a Wolfe line search, the active set, the curvature
     safeguard and a restart from ``H = I`` when a line search fails.
 
@@ -431,7 +474,7 @@ def run_line_search_method(name: str, update: str, params: LineSearchParams, eva
         Initial scaling of ``H``.
     """
     cap = stopping.iteration_cap(params.max_iter)
-    require_cap(name, cap, evaluator)
+    require_stop_rule(evaluator, name, cap)
     loop = QuasiNewton(
         update=update,
         step=WolfeLineSearch(params.c1, params.c2, params.max_ls),
@@ -443,3 +486,19 @@ def run_line_search_method(name: str, update: str, params: LineSearchParams, eva
         restart=True,
     )
     return loop.run(evaluator, start_point(evaluator, start))
+
+
+LP = TypeVar("LP", bound=LineSearchParams)
+
+
+class LineSearchMethod(Algorithm[LP]):
+    """The standard quasi-Newton method with a Wolfe line search in a box; a subclass (DFP,
+    BFGS) sets ``name``, its parameters class and ``update``, its :class:`InverseHessianUpdate`."""
+
+    update: ClassVar[InverseHessianUpdate]
+    role = "local"
+    stochastic = False
+    needs_finite_bounds = False
+
+    def run(self, evaluator: Evaluator, start: Start, rng: np.random.Generator, stopping: Stopping) -> Outcome:
+        return run_line_search_method(self.name, self.update, self.params, evaluator, start, stopping)

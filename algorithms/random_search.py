@@ -2,17 +2,14 @@
 
 from __future__ import annotations
 
-import math
+from dataclasses import dataclass
 
 import numpy as np
 
-from optframe.algorithm import Algorithm, Outcome, Start
-from optframe.bounds import require_finite
-from optframe.errors import ParameterError
+from optframe.algorithm import Algorithm, Outcome, Start, require_stop_rule
 from optframe.evaluator import Evaluator
 from optframe.params import Params, param
 from optframe.result import Stopping
-from dataclasses import dataclass
 
 
 @dataclass(frozen=True)
@@ -21,7 +18,7 @@ class RandomSearchParams(Params):
     max_iter: int | None = param(None, "iteration cap (batches); None: until the budget or time runs out", low=1)
 
 
-class RandomSearch(Algorithm):
+class RandomSearch(Algorithm[RandomSearchParams]):
     """Pure random search: uniform samples in the box, best one kept.
 
     Start points, when given, are evaluated first (unless their values are known). Each
@@ -29,15 +26,12 @@ class RandomSearch(Algorithm):
     """
 
     name = "random_search"
-    Params = RandomSearchParams
     role = "global"
 
     def run(self, evaluator: Evaluator, start: Start, rng: np.random.Generator, stopping: Stopping) -> Outcome:
         lower, upper = evaluator.lower, evaluator.upper
-        require_finite(lower, upper, self.name)
         cap = stopping.iteration_cap(self.params.max_iter)
-        if cap is None and math.isinf(evaluator.remaining) and evaluator.max_time is None:
-            raise ParameterError(f"{self.name} never stops by itself: give max_evals, max_time or max_iter")
+        require_stop_rule(evaluator, self.name, cap)  # (finite bounds: checked by the chain)
         if not start.empty and start.values is None:
             evaluator.batch(start.points)
         it = 0

@@ -1,18 +1,23 @@
-"""The algorithm contract: a parameters dataclass and one ``run`` method on an evaluator."""
+"""The algorithm contract: a parameters dataclass and one ``run`` method on an evaluator,
+plus the services every plugin shares (:func:`start_point`, :func:`require_stop_rule`)."""
 
 from __future__ import annotations
 
 import abc
 import dataclasses
+import math
+import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Generic, TypeVar, get_args
 
 import numpy as np
 
-from .errors import OutOfBoundsError, ShapeError, format_point
+from .bounds import project, require_finite
+from .errors import OutOfBoundsError, ParameterError, ShapeError, format_point
 from .evaluator import Evaluator
 from .params import Params
-from .result import Stopping
+from .result import Stopping, declare_stop_reason, stop_reason
 
 
 @dataclass
@@ -79,36 +84,95 @@ class Start:
 
 @dataclass
 class Outcome:
-    """What a stage's ``run`` returns when it ends by its own rule (not by a StopRun signal)."""
+    """What a stage's ``run`` returns when it ends by its own rule (not by a StopRun signal).
+
+    ``stop_reason`` must be declared (a built-in of :data:`optframe.result.STOP_REASONS` or one
+    of the algorithm's ``stop_reasons``); an unknown one fails here, listing the valid ones.
+    """
 
     stop_reason: str
     message: str = ""
     population: np.ndarray | None = None
     population_f: np.ndarray | None = None
 
+    def __post_init__(self) -> None:
+        stop_reason(self.stop_reason)  # raises, listing the declared reasons
 
-class Algorithm(abc.ABC):
-    """Base class of every algorithm plugin.
 
-    A subclass sets ``name``, ``Params`` (a :class:`~optframe.params.Params` dataclass) and
-    ``role`` (``"global"``: explores the box from nothing or a population; ``"local"``: refines
-    one start point), and implements :meth:`run`. It never counts evaluations itself: it asks
-    the evaluator, which counts, enforces the budget and keeps the best point. It marks each
-    iteration with ``evaluator.iteration()``.
+#: The parameters dataclass of an algorithm (``Algorithm[P]``).
+P = TypeVar("P", bound=Params)
+
+
+class _AlgorithmMeta(abc.ABCMeta):
+    @property
+    def Params(cls) -> type[Params]:  # noqa: N802 (the deprecated spelling)
+        """Deprecated spelling of :attr:`Algorithm.params_type`."""
+        warnings.warn(f"{cls.__qualname__}.Params is deprecated: use params_type", DeprecationWarning, stacklevel=2)
+        return cls.params_type  # type: ignore[attr-defined, no-any-return]
+
+
+class Algorithm(Generic[P], metaclass=_AlgorithmMeta):
+    """Base class of every algorithm plugin, generic over its parameters dataclass.
+
+    A subclass names its parameters in the base, ``class PSO(Algorithm[PSOParams])``, so that
+    ``self.params`` is a ``PSOParams`` for the type checker and the IDE (``params_type`` is
+    derived from it; it may also be set explicitly). It sets ``role`` (``"global"``: explores
+    the box from nothing or a population; ``"local"``: refines one start point), may declare
+    its own ``stop_reasons`` (name -> ``(category, meaning)``, category ``"converged"``,
+    ``"stopped"`` or ``"failed"``) and implements :meth:`run`. It never counts evaluations
+    itself: it asks the evaluator, which counts, enforces the budget and keeps the best point.
+    It marks each iteration with ``evaluator.iteration()``.
+
+    ``name`` is optional: an instance built from the registry is named by its registered name
+    (so ``Result.method`` is a spec that runs again), a directly built one by the name it is
+    registered under, else by the class's ``name``, else by the class name.
+
+    ``needs_finite_bounds = True`` (the default) makes the chain refuse infinite bounds before
+    the stage runs (:func:`optframe.bounds.require_finite`); the plugin need not check again.
+
+    The deprecated spelling ``Params = XParams`` in a class body still works (with a
+    ``DeprecationWarning`` at class creation).
     """
 
-    name: ClassVar[str] = ""
-    Params: ClassVar[type[Params]] = Params
+    name: str = ""
+    params_type: ClassVar[type[Params]] = Params
     role: ClassVar[str] = "global"
     stochastic: ClassVar[bool] = True
     needs_finite_bounds: ClassVar[bool] = True
+    stop_reasons: ClassVar[Mapping[str, tuple[str, str]]] = {}
+    params: P
 
-    def __init__(self, params: Params | None = None, **kwargs: Any):
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        legacy = cls.__dict__.get("Params")
+        if isinstance(legacy, type) and issubclass(legacy, Params):
+            warnings.warn(f"{cls.__module__}.{cls.__qualname__}: the class variable 'Params' is deprecated; "
+                          f"subclass Algorithm[{legacy.__name__}] (or set params_type)", DeprecationWarning, stacklevel=3)
+            if "params_type" not in cls.__dict__:
+                cls.params_type = legacy
+        elif "params_type" not in cls.__dict__:
+            derived = _generic_params(cls)
+            if derived is not None:
+                cls.params_type = derived
+        for reason, (category, doc) in cls.__dict__.get("stop_reasons", {}).items():
+            declare_stop_reason(reason, category, doc, source=f"{cls.__module__}.{cls.__qualname__}")
+
+    def __init__(self, params: P | None = None, **kwargs: Any):
         if params is not None and kwargs:
-            raise TypeError("pass either a Params instance or keyword arguments, not both")
-        self.params = params if params is not None else self.Params.build(self.name or type(self).__name__, **kwargs)
-        if not isinstance(self.params, self.Params):
-            raise TypeError(f"{self.name}: params must be {self.Params.__name__}, got {type(self.params).__name__}")
+            raise TypeError("pass either a params_type instance or keyword arguments, not both")
+        self.name = self.__dict__.get("name") or _default_name(type(self))
+        ptype = type(self).params_type
+        self.params = params if params is not None else ptype.build(self.name, **kwargs)  # type: ignore[assignment]
+        if not isinstance(self.params, ptype):
+            raise TypeError(f"{self.name}: params must be {ptype.__name__}, got {type(self.params).__name__}")
+
+    @classmethod
+    def from_registry(cls, name: str, **kwargs: Any) -> Algorithm[P]:
+        """An instance named ``name``, the name it was looked up by (what the chain builds)."""
+        self = cls.__new__(cls)
+        self.name = name  # read by __init__, so parameter errors name the registered name
+        self.__init__(**kwargs)  # type: ignore[misc]
+        return self
 
     @abc.abstractmethod
     def run(self, evaluator: Evaluator, start: Start, rng: np.random.Generator, stopping: Stopping) -> Outcome:
@@ -132,3 +196,52 @@ class Algorithm(abc.ABC):
 
     def __repr__(self) -> str:
         return f"<{type(self).__name__} {self.spec}>"
+
+
+def _generic_params(cls: type) -> type[Params] | None:
+    """``XParams`` from a base written ``Algorithm[XParams]`` (or ``SomeBase[XParams]``)."""
+    for base in cls.__dict__.get("__orig_bases__", ()):
+        for arg in get_args(base):
+            if isinstance(arg, type) and issubclass(arg, Params):
+                return arg
+    return None
+
+
+def _default_name(cls: type[Algorithm[Any]]) -> str:
+    """The registered name of ``cls`` (its declared ``name`` when it is one of them), else the
+    declared ``name``, else the class name."""
+    from .registry import algorithms
+
+    names = algorithms.names_of(cls)
+    if cls.name in names or (not names and cls.name):
+        return cls.name
+    return names[0] if names else cls.__name__
+
+
+# --------------------------------------------------------------------- services for plugins
+def start_point(evaluator: Evaluator, start: Start, rng: np.random.Generator | None = None) -> np.ndarray:
+    """Where a one-point method starts: the best start point; without one, the box centre, or
+    (with ``rng``) a uniform draw in the box.
+
+    The centre is ``(l + u) / 2`` where both bounds are finite; along a variable with an
+    infinite bound it is the point of ``[l, u]`` nearest to 0 (a deterministic choice, so a
+    local method without a start point does not depend on the seed). A uniform draw needs
+    finite bounds. Stochastic methods that start from one random point pass their ``rng``.
+    """
+    x = start.best()
+    if x is not None:
+        return x
+    lower, upper = evaluator.lower, evaluator.upper
+    if rng is not None:
+        require_finite(lower, upper, "a uniform start point (started without a start point)")
+        return lower + rng.random(evaluator.n) * (upper - lower)
+    finite = np.isfinite(lower) & np.isfinite(upper)
+    centre = np.where(finite, 0.5 * (np.where(finite, lower, 0.0) + np.where(finite, upper, 0.0)), 0.0)
+    return project(centre, lower, upper)
+
+
+def require_stop_rule(evaluator: Evaluator, who: str, cap: float | None = None) -> None:
+    """Refuse a run that nothing would end: no iteration ``cap`` of the stage's own, no budget,
+    no time limit. Call it at the start of ``run`` when the stage's cap may be ``None``."""
+    if cap is None and math.isinf(evaluator.remaining) and evaluator.max_time is None:
+        raise ParameterError(f"{who} never stops by itself: give max_evals, max_time or an iteration cap (max_iter)")

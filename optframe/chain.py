@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from .algorithm import Algorithm, Outcome, Start
+from .bounds import require_finite
 from .errors import RegistryError, SpecError, StopRun
 from .evaluator import Evaluator, IterationInfo
 from .problem import Problem
@@ -81,10 +82,10 @@ class Chain:
     ) -> Result:
         """Run every stage on ``problem`` and return the combined :class:`Result`."""
         stopping = stopping or Stopping()
-        if self.stages[0].needs_finite_bounds and not problem.has_finite_bounds and x0 is None:
-            from .bounds import require_finite
-
-            require_finite(problem.lower, problem.upper, f"{self.stages[0].name} (the first stage, started without x0)")
+        if not problem.has_finite_bounds:  # checked here once for every stage that needs it
+            for stage in self.stages:
+                if stage.needs_finite_bounds:
+                    require_finite(problem.lower, problem.upper, stage.name)
         start = Start.of(x0, problem.lower, problem.upper, problem.name)
         rng = make_rng(seed)
         ev = Evaluator(problem, max_evals=stopping.max_evals, max_time=stopping.max_time,
@@ -141,7 +142,7 @@ def _build_stages(specs: list[StageSpec], depth: int) -> list[tuple[Algorithm, i
                 raise SpecError(f"{stage.name!r} is an alias for {obj.spec!r}; set parameters on its stages instead")
             stages.extend(_build_stages(parse_chain(obj.spec), depth + 1))
         elif isinstance(obj, type) and issubclass(obj, Algorithm):
-            stages.append((obj(**kwargs), top))
+            stages.append((obj.from_registry(stage.name, **kwargs), top))  # named as registered
         else:
             raise RegistryError(f"algorithm plugin {stage.name!r} is {obj!r}, not an Algorithm subclass or Alias")
     return stages

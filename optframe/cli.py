@@ -92,8 +92,14 @@ def describe_algorithms() -> list[dict[str, Any]]:
             rows.append({"name": name, "kind": "alias", "summary": obj.doc, "spec": obj.spec, "parameters": []})
         else:
             rows.append({"name": name, "kind": obj.role, "summary": obj.summary(),
-                         "parameters": obj.Params.describe()})
-    return rows
+                         "parameters": obj.params_type.describe()})
+    return rows + _broken_rows(algorithms)
+
+
+def _broken_rows(registry: Any) -> list[dict[str, Any]]:
+    """Plugins that cannot be used, each with its error (the others still work)."""
+    return [{"name": name, "kind": "broken", "summary": error, "parameters": []}
+            for name, error in registry.broken().items()]
 
 
 def describe_problems() -> list[dict[str, Any]]:
@@ -102,7 +108,7 @@ def describe_problems() -> list[dict[str, Any]]:
         factory = problems.get(name)
         doc = (getattr(factory, "__doc__", "") or "").strip().splitlines()
         rows.append({"name": name, "summary": doc[0] if doc else "", "parameters": factory_parameters(factory)})
-    return rows
+    return rows + _broken_rows(problems)
 
 
 def _cmd_list(args: argparse.Namespace) -> int:

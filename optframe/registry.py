@@ -9,7 +9,9 @@ is either
   how ``hedar:michalewicz`` or ``scipy:de`` are named).
 
 The built-in plugins are registered this way too, from optframe's own ``pyproject.toml``.
-Two plugins claiming one name is an error, never a silent override.
+Two plugins claiming one name is an error, never a silent override: that name is refused
+(naming both claimants) while every other name keeps working. Entry points are indexed by
+name and imported only when one of their names is asked for.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from __future__ import annotations
 import inspect
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from importlib.metadata import entry_points
+from importlib.metadata import EntryPoint, entry_points
 from typing import Any
 
 from .errors import ParameterError, RegistryError, UnknownNameError, suggest
@@ -43,52 +45,137 @@ class Entry:
 
 
 class Registry:
-    """Name -> plugin for one entry-point group (loaded on first use)."""
+    """Name -> plugin for one entry-point group, loaded on demand.
+
+    The entry points are indexed by name at first use without importing anything; a plugin's
+    module is imported only when its name is asked for (a family, ``"scipy:de"``, when one of
+    its names is). A plugin that fails to load (or a name two plugins claim) is recorded as
+    broken with its error: asking for that name raises the error, every other name still works,
+    and :meth:`broken` lists them (``optframe list`` shows them).
+    """
 
     def __init__(self, group: str, kind: str):
         self.group = group
         self.kind = kind
-        self._entries: dict[str, Entry] = {}
-        self._loaded = False
+        self._entries: dict[str, Entry] = {}  # loaded plugins (and ones added at run time)
+        self._broken: dict[str, str] = {}  # name -> why it cannot be used
+        self._index: dict[str, list[EntryPoint]] | None = None  # entry point name -> its entry points
+        self._pending: set[str] = set()  # entry points not loaded yet
 
+    # ----------------------------------------------------------------- lookup
+    def get(self, name: str) -> Any:
+        """The plugin registered as ``name`` (its entry point is loaded now if it is not yet)."""
+        entry = self._entries.get(name)
+        if entry is None:
+            self._load_for(name)
+            entry = self._entries.get(name)
+        if entry is not None:
+            return entry.obj
+        if name in self._broken:
+            raise RegistryError(self._broken[name])
+        raise UnknownNameError(suggest(name, self.names(), self.kind)) from None
+
+    def source(self, name: str) -> str:
+        self.get(name)
+        return self._entries[name].source
+
+    def names(self) -> list[str]:
+        """Every usable name (loads every entry point of the group; broken ones are left out)."""
+        self._load_all()
+        return sorted(self._entries)
+
+    def broken(self) -> dict[str, str]:
+        """Name -> error of every plugin that cannot be used (loads every entry point)."""
+        self._load_all()
+        return dict(sorted(self._broken.items()))
+
+    def names_of(self, obj: Any) -> list[str]:
+        """The names ``obj`` is registered under, found without loading other plugins."""
+        index = self._eps()
+        names = [e.name for e in self._entries.values() if e.obj is obj]
+        target = f"{getattr(obj, '__module__', '')}:{getattr(obj, '__qualname__', '')}"
+        names += [name for name in sorted(self._pending) if any(ep.value == target for ep in index[name])]
+        return names
+
+    def __contains__(self, name: object) -> bool:
+        if not isinstance(name, str):
+            return False
+        try:
+            self.get(name)
+        except (UnknownNameError, RegistryError):
+            return False
+        return True
+
+    # ----------------------------------------------------------------- changes
     def add(self, name: str, obj: Any, source: str = RUNTIME) -> None:
-        """Register ``obj`` under ``name``; refuses a name that is taken."""
-        self._load()
+        """Register ``obj`` under ``name``; refuses a name that is taken (or claimed by an entry point)."""
+        self._load_for(name)
+        if name in self._eps() or name in self._broken:
+            raise RegistryError(f"duplicate {self.kind} name {name!r}: claimed by an installed plugin "
+                                f"({self._claimant(name)}) and again by {source}")
         self._add(name, obj, source)
 
     def remove(self, name: str) -> None:
         """Unregister ``name`` (for plugins added at run time, e.g. in tests)."""
-        self._load()
         self._entries.pop(name, None)
-
-    def get(self, name: str) -> Any:
-        self._load()
-        try:
-            return self._entries[name].obj
-        except KeyError:
-            raise UnknownNameError(suggest(name, self._entries, self.kind)) from None
-
-    def source(self, name: str) -> str:
-        self._load()
-        return self._entries[name].source
-
-    def names(self) -> list[str]:
-        self._load()
-        return sorted(self._entries)
-
-    def __contains__(self, name: object) -> bool:
-        self._load()
-        return name in self._entries
 
     def reload(self) -> None:
         """Read the entry points again (e.g. after installing a plugin package); plugins
         registered at run time with :meth:`add` are kept."""
         runtime = [e for e in self._entries.values() if e.source == RUNTIME]
         self._entries.clear()
-        self._loaded = False
-        self._load()
+        self._broken.clear()
+        self._index = None
         for entry in runtime:
             self._add(entry.name, entry.obj, entry.source)
+
+    # ----------------------------------------------------------------- loading
+    def _eps(self) -> dict[str, list[EntryPoint]]:
+        if self._index is None:
+            index: dict[str, list[EntryPoint]] = {}
+            for ep in entry_points(group=self.group):
+                index.setdefault(ep.name, []).append(ep)
+            self._index = index
+            self._pending = set(index)
+        return self._index
+
+    def _load_for(self, name: str) -> None:
+        """Load the entry point that may define ``name``: its own, or its family's (``family:key``)."""
+        index = self._eps()
+        if name in index:
+            self._load(name)
+        family = name.partition(":")[0]
+        if family != name and family in index:
+            self._load(family)
+
+    def _load_all(self) -> None:
+        for name in sorted(self._eps()):
+            self._load(name)
+
+    def _load(self, ep_name: str) -> None:
+        if ep_name not in self._pending:
+            return
+        self._pending.discard(ep_name)
+        eps = self._eps()[ep_name]
+        if len(eps) > 1:
+            sources = " and again by ".join(_source(ep) for ep in eps)
+            self._broken[ep_name] = f"duplicate {self.kind} name {ep_name!r}: registered by {sources}"
+            return
+        ep = eps[0]
+        try:
+            obj = ep.load()
+        except Exception as exc:  # a broken plugin must not disable the others
+            self._broken[ep_name] = (f"cannot load {self.kind} plugin {ep_name!r} from {_source(ep)}: "
+                                     f"{type(exc).__name__}: {exc}")
+            return
+        members = {f"{ep_name}:{key}": member for key, member in obj.items()} if isinstance(obj, Mapping) else {
+            ep_name: obj}
+        for name, member in members.items():
+            if name in self._entries:
+                self._broken[name] = (f"duplicate {self.kind} name {name!r}: registered by "
+                                      f"{self._entries.pop(name).source} and again by {_source(ep)}")
+            elif name not in self._broken:
+                self._add(name, member, _source(ep))
 
     def _add(self, name: str, obj: Any, source: str) -> None:
         if name in self._entries:
@@ -98,24 +185,15 @@ class Registry:
             )
         self._entries[name] = Entry(name, obj, source)
 
-    def _load(self) -> None:
-        if self._loaded:
-            return
-        self._loaded = True
-        for ep in entry_points(group=self.group):
-            dist = getattr(ep, "dist", None)
-            source = f"{dist.name if dist else '?'} ({ep.value})"
-            try:
-                obj = ep.load()
-            except Exception as exc:
-                self._loaded = False
-                self._entries.clear()
-                raise RegistryError(f"cannot load {self.kind} plugin {ep.name!r} from {source}: {exc}") from exc
-            if isinstance(obj, Mapping):
-                for key, member in obj.items():
-                    self._add(f"{ep.name}:{key}", member, source)
-            else:
-                self._add(ep.name, obj, source)
+    def _claimant(self, name: str) -> str:
+        if name in self._entries:
+            return self._entries[name].source
+        return ", ".join(_source(ep) for ep in self._eps().get(name, [])) or self._broken.get(name, "?")
+
+
+def _source(ep: EntryPoint) -> str:
+    dist = getattr(ep, "dist", None)
+    return f"{dist.name if dist else '?'} ({ep.value})"
 
 
 algorithms = Registry(ALGORITHM_GROUP, "algorithm")
@@ -139,11 +217,8 @@ def make_problem(spec: str) -> Any:
 
     stage = parse_stage(spec)
     factory = problems.get(stage.name)
-    _check_kwargs(factory, stage.kwargs, f"problem {stage.name!r}")
-    try:
-        problem = factory(**stage.kwargs)
-    except TypeError as exc:
-        raise ParameterError(f"problem {stage.name!r}: {exc}") from None
+    args, kwargs = _bind(factory, stage.kwargs, f"problem {stage.name!r}")
+    problem = factory(*args, **kwargs)  # the factory's own errors are its own: let them through
     if not isinstance(problem, Problem):
         raise RegistryError(f"problem factory {stage.name!r} returned {type(problem).__name__}, not a Problem")
     return problem
@@ -159,14 +234,21 @@ def factory_parameters(factory: Callable[..., Any]) -> list[dict[str, Any]]:
             for p in sig.parameters.values() if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
 
 
-def _check_kwargs(factory: Callable[..., Any], kwargs: dict[str, Any], who: str) -> None:
+def _bind(factory: Callable[..., Any], kwargs: dict[str, Any], who: str) -> tuple[tuple[Any, ...], dict[str, Any]]:
+    """Bind ``kwargs`` to the factory's signature before calling it: an unknown name (with the
+    closest match) or a missing argument is the caller's error, raised as one line here."""
     try:
-        params = inspect.signature(factory).parameters
-    except (TypeError, ValueError):
-        return
-    if any(p.kind is p.VAR_KEYWORD for p in params.values()):
-        return
-    names = [n for n, p in params.items() if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
-    for key in kwargs:
-        if key not in names:
-            raise UnknownNameError(f"{who}: " + suggest(key, names, "parameter"))
+        sig = inspect.signature(factory)
+    except (TypeError, ValueError):  # no signature to check: the call itself will tell
+        return (), kwargs
+    params = sig.parameters
+    if not any(p.kind is p.VAR_KEYWORD for p in params.values()):
+        names = [n for n, p in params.items() if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
+        for key in kwargs:
+            if key not in names:
+                raise UnknownNameError(f"{who}: " + suggest(key, names, "parameter"))
+    try:
+        bound = sig.bind(**kwargs)
+    except TypeError as exc:
+        raise ParameterError(f"{who}: {exc}") from None
+    return bound.args, bound.kwargs

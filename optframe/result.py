@@ -3,28 +3,111 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator, Mapping
+from collections.abc import Set as AbstractSet
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
-#: Stop reasons that mean an algorithm converged by its own criterion.
-CONVERGED = frozenset({"gtol", "target", "converged", "xtol", "ftol"})
+from .errors import ParameterError, RegistryError
 
-#: Every stop reason optframe uses, with its meaning.
-STOP_REASONS = {
-    "budget": "the evaluation budget was spent",
-    "max_iter": "the iteration cap was reached",
-    "gtol": "the gradient norm fell below gtol",
-    "target": "the best value reached the target",
-    "time": "the wall-time limit was reached",
-    "callback": "the callback asked to stop",
-    "nonfinite": "the objective or gradient returned NaN or infinity",
-    "converged": "the algorithm's own convergence test passed",
-    "xtol": "steps became smaller than xtol",
-    "ftol": "improvements became smaller than ftol",
-    "stalled": "the algorithm could make no further progress",
+#: The three kinds of stop reason: the algorithm met its own convergence test (``converged``),
+#: a rule outside the algorithm ended it (``stopped``: budget, cap, time, callback), or it
+#: could not go on (``failed``). Without a problem's own judge, ``success`` means ``converged``.
+StopCategory = Literal["converged", "stopped", "failed"]
+CATEGORIES: tuple[StopCategory, ...] = ("converged", "stopped", "failed")
+
+
+@dataclass(frozen=True)
+class StopReason:
+    """A declared stop reason: its category and a one-line meaning (the start of ``Result.message``)."""
+
+    category: StopCategory
+    doc: str
+    source: str = "optframe"
+
+
+_REASONS: dict[str, StopReason] = {
+    "budget": StopReason("stopped", "the evaluation budget was spent"),
+    "max_iter": StopReason("stopped", "the iteration cap was reached"),
+    "gtol": StopReason("converged", "the gradient norm fell below gtol"),
+    "target": StopReason("converged", "the best value reached the target"),
+    "time": StopReason("stopped", "the wall-time limit was reached"),
+    "callback": StopReason("stopped", "the callback asked to stop"),
+    "stopped": StopReason("stopped", "a stop signal ended the run"),
+    "nonfinite": StopReason("failed", "the objective or gradient returned NaN or infinity"),
+    "converged": StopReason("converged", "the algorithm's own convergence test passed"),
+    "xtol": StopReason("converged", "steps became smaller than xtol"),
+    "ftol": StopReason("converged", "improvements became smaller than ftol"),
+    "stalled": StopReason("failed", "the algorithm could make no further progress"),
 }
+
+
+def declare_stop_reason(name: str, category: str, doc: str, *, source: str = "python") -> None:
+    """Declare a stop reason a plugin's :class:`~optframe.algorithm.Outcome` may carry.
+
+    An :class:`~optframe.algorithm.Algorithm` subclass usually declares its own through the
+    class variable ``stop_reasons = {"swarm_collapsed": ("converged", "the swarm collapsed")}``,
+    which calls this at class creation. Declaring a known name again with the same category is
+    allowed; with another category it is an error (one name, one meaning).
+    """
+    if not isinstance(name, str) or not name.isidentifier():
+        raise ParameterError(f"a stop reason must be an identifier, got {name!r}")
+    if category not in CATEGORIES:
+        raise ParameterError(f"stop reason {name!r}: category must be one of {', '.join(CATEGORIES)}; got {category!r}")
+    known = _REASONS.get(name)
+    if known is not None:
+        if known.category != category:
+            raise RegistryError(f"stop reason {name!r} is already declared as {known.category!r} by {known.source}; "
+                                f"{source} declares it {category!r}")
+        return
+    _REASONS[name] = StopReason(category, doc, source)  # type: ignore[arg-type]
+
+
+def stop_reason(name: str) -> StopReason:
+    """The declaration of ``name``; an unknown name fails with the list of valid ones."""
+    try:
+        return _REASONS[name]
+    except (KeyError, TypeError):
+        valid = ", ".join(sorted(_REASONS))
+        raise ParameterError(
+            f"unknown stop reason {name!r}: declare it with the class variable stop_reasons "
+            f"(or optframe.declare_stop_reason) as converged, stopped or failed. Valid stop reasons: {valid}"
+        ) from None
+
+
+class _Reasons(Mapping[str, str]):
+    """Read-only live view: every declared stop reason -> its meaning."""
+
+    def __getitem__(self, name: str) -> str:
+        return _REASONS[name].doc
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(_REASONS)
+
+    def __len__(self) -> int:
+        return len(_REASONS)
+
+
+class _Converged(AbstractSet[str]):
+    """Read-only live view: the declared stop reasons of category ``converged``."""
+
+    def __contains__(self, name: object) -> bool:
+        reason = _REASONS.get(name) if isinstance(name, str) else None
+        return reason is not None and reason.category == "converged"
+
+    def __iter__(self) -> Iterator[str]:
+        return (k for k, r in _REASONS.items() if r.category == "converged")
+
+    def __len__(self) -> int:
+        return sum(1 for _ in self)
+
+
+#: Every declared stop reason with its meaning (built-ins and plugins' own, a live view).
+STOP_REASONS: Mapping[str, str] = _Reasons()
+#: Stop reasons that mean an algorithm converged by its own criterion (a live view).
+CONVERGED: AbstractSet[str] = _Converged()
 
 
 @dataclass

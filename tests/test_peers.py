@@ -96,7 +96,7 @@ def test_every_peer_is_registered_under_its_documented_name():
         for key, cls in family.items():
             assert cls.name == f"{prefix}:{key}" and algorithms.get(cls.name) is cls
             assert cls.summary() and cls.role in ("global", "local")
-            assert cls.Params.describe()  # every parameter documented for `optframe list`
+            assert cls.params_type.describe()  # every parameter documented for `optframe list`
     assert algorithms.get("scipy:lbfgsb").role == "local" and algorithms.get("nlopt:ln_bobyqa").role == "local"
 
 

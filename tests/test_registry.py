@@ -25,11 +25,10 @@ class CornerParams(Params):
     corner: float = param(1.0, "which corner to try", low=0, high=1)
 
 
-class Corner(optframe.Algorithm):
+class Corner(optframe.Algorithm[CornerParams]):
     """Evaluates one corner of the box."""
 
     name = "corner"
-    Params = CornerParams
     stochastic = False
 
     def run(self, evaluator, start, rng, stopping):
@@ -50,6 +49,26 @@ class Plane(optframe.Problem):
 
 
 FAMILY = {"plane": Plane}
+
+
+class Unnamed(Corner):
+    """Corner without a name of its own."""
+
+    name = ""
+
+
+class Swarm(Corner):
+    """Corner whose class name disagrees with its registration."""
+
+    name = "swarm"
+
+
+def plane_factory(n=2):
+    return Plane(n=n)
+
+
+def buggy_factory(n=2):
+    return Plane(n=n, bogus=1)  # a bug inside the factory: its TypeError must come out as it is
 '''
 
 
@@ -92,22 +111,135 @@ def test_a_third_party_package_is_found_by_name(plugin_path):
     assert "myplug" in algorithms.source("corner")
 
 
-def test_duplicate_names_are_refused(plugin_path):
+def test_duplicate_names_are_refused_and_the_others_still_work(plugin_path):
     _fake_distribution(plugin_path, "clash", """
         [optframe.algorithms]
         random_search = clash:Corner
     """)
+    algorithms.reload()
     with pytest.raises(RegistryError, match="duplicate algorithm name 'random_search'.*clash"):
-        algorithms.reload()
+        algorithms.get("random_search")
+    assert "random_search" in algorithms.broken() and "random_search" not in algorithms
+    assert optframe.minimize("hedar:branin", method="em>bfgs", seed=0, max_evals=100).nfev == 100
 
 
-def test_a_broken_plugin_names_itself(plugin_path):
+def test_a_broken_plugin_names_itself_and_disables_nothing_else(plugin_path):
+    _fake_distribution(plugin_path, "broken", """
+        [optframe.algorithms]
+        nothing = broken:DoesNotExist
+        crash = broken_missing_module:Thing
+    """)
+    algorithms.reload()
+    res = optframe.minimize("hedar:branin", method="em>bfgs", seed=0, max_evals=100)
+    assert res.method == "em>bfgs" and res.nfev == 100
+    with pytest.raises(RegistryError, match="cannot load algorithm plugin 'nothing' from broken.*DoesNotExist"):
+        optframe.make_algorithm("nothing")
+    with pytest.raises(RegistryError, match="cannot load algorithm plugin 'crash'.*ModuleNotFoundError"):
+        algorithms.get("crash")
+    broken = algorithms.broken()
+    assert set(broken) == {"nothing", "crash"} and "em" in algorithms.names()
+
+
+def test_optframe_list_shows_broken_plugins_with_their_error(plugin_path, capsys):
+    from optframe.cli import main
+
     _fake_distribution(plugin_path, "broken", """
         [optframe.algorithms]
         nothing = broken:DoesNotExist
     """)
-    with pytest.raises(RegistryError, match="cannot load algorithm plugin 'nothing' from broken"):
-        algorithms.reload()
+    algorithms.reload()
+    assert main(["list", "algorithms"]) == 0
+    out = capsys.readouterr().out
+    assert "em  [global]" in out
+    line = next(ln for ln in out.splitlines() if ln.startswith("nothing"))
+    assert "[broken]" in line and "cannot load algorithm plugin 'nothing'" in line and "DoesNotExist" in line
+
+
+def test_entry_points_load_on_demand(plugin_path):
+    """Asking for em>bfgs imports em and bfgs, not the other plugins (nor a broken one)."""
+    import subprocess
+    import sys
+
+    code = ("import sys, optframe; optframe.minimize('hedar:branin', method='em>bfgs', seed=0, max_evals=50); "
+            "print(sorted(m for m in sys.modules if m.startswith('optframe.algorithms.')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    loaded = eval(out)
+    assert "optframe.algorithms.em" in loaded and "optframe.algorithms.bfgs" in loaded
+    assert not any(m.startswith("optframe.algorithms.peers") for m in loaded), loaded
+    assert "optframe.algorithms.ccd" not in loaded
+
+
+def test_the_registered_name_wins_over_the_class_name(plugin_path):
+    _fake_distribution(plugin_path, "named", """
+        [optframe.algorithms]
+        pso2 = named:Swarm
+        anon = named:Unnamed
+    """)
+    algorithms.reload()
+    for name in ("pso2", "anon"):
+        res = optframe.minimize("hedar:branin", method=f"{name}(corner=0.5)>bfgs", seed=0, max_evals=50)
+        assert res.method == f"{name}(corner=0.5)>bfgs"
+        again = optframe.minimize("hedar:branin", method=res.method, seed=0, max_evals=50)  # re-runnable
+        assert again.method == res.method and again.fun == res.fun
+        assert res.stages[0].method == f"{name}(corner=0.5)"
+    cls = algorithms.get("anon")
+    assert cls().name == "anon" and cls(corner=0.5).spec == "anon(corner=0.5)"  # built directly: the same name
+    assert optframe.minimize("hedar:branin", method=cls(corner=0.5), max_evals=5).method == "anon(corner=0.5)"
+    with pytest.raises(optframe.ParameterError, match="pso2: unknown parameter 'corners'"):
+        optframe.make_algorithm("pso2(corners=1)")
+
+
+def test_the_deprecated_params_spelling_still_works():
+    from optframe.params import Params, param
+
+    class OldParams(Params):
+        k: int = param(2, "k", low=1)
+
+    import dataclasses
+
+    OldParams = dataclasses.dataclass(frozen=True)(OldParams)
+    with pytest.warns(DeprecationWarning, match="'Params' is deprecated"):
+        class Old(optframe.Algorithm):
+            name = "old"
+            Params = OldParams
+
+            def run(self, evaluator, start, rng, stopping):
+                evaluator(evaluator.lower)
+                return optframe.Outcome("converged", str(self.params.k))
+    assert Old.params_type is OldParams and Old(k=3).params.k == 3
+    with pytest.warns(DeprecationWarning, match="use params_type"):
+        assert Old.Params is OldParams
+    res = optframe.minimize("hedar:branin", method=Old(k=5), max_evals=5)
+    assert res.nfev == 1 and res.message.endswith("5")
+
+
+def test_make_problem_binds_first_and_lets_the_factory_errors_through(plugin_path):
+    _fake_distribution(plugin_path, "factories", """
+        [optframe.problems]
+        test-plane = factories:plane_factory
+        test-buggy = factories:buggy_factory
+    """)
+    problems.reload()
+    assert optframe.make_problem("test-plane(n=3)").n == 3
+    with pytest.raises(UnknownNameError, match="unknown parameter 'm'.*Valid parameters: n"):
+        optframe.make_problem("test-plane(m=3)")
+    with pytest.raises(TypeError, match="bogus") as info:
+        optframe.make_problem("test-buggy(n=3)")
+    assert not isinstance(info.value, optframe.ParameterError)
+
+
+def test_a_missing_factory_argument_is_the_caller_error():
+    from optframe.registry import register_problem
+
+    def needs_k(k):
+        raise AssertionError("not called")
+
+    register_problem("test-needs-k", needs_k)
+    try:
+        with pytest.raises(optframe.ParameterError, match="test-needs-k.*missing a required argument: 'k'"):
+            optframe.make_problem("test-needs-k")
+    finally:
+        problems.remove("test-needs-k")
 
 
 def test_runtime_registration_refuses_duplicates():

@@ -1,34 +1,15 @@
-"""Helpers shared by the scipy and NLopt wrappers: start points and projected evaluation."""
+"""Helpers shared by the scipy and NLopt wrappers: projected evaluation.
+
+(Start points and the "this run never stops" check are the core's services for every plugin:
+:func:`optframe.algorithm.start_point` and :func:`optframe.algorithm.require_stop_rule`.)
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from optframe.algorithm import Start
-from optframe.bounds import project, require_finite
-from optframe.errors import ParameterError
+from optframe.bounds import project
 from optframe.evaluator import Evaluator
-
-
-def start_point(start: Start, ev: Evaluator, who: str, rng: np.random.Generator | None = None) -> np.ndarray:
-    """The best start point; without one, a uniform draw from ``rng`` or (``rng=None``) the box centre.
-
-    Deterministic local peers start at the centre so that a run does not depend on the seed;
-    stochastic peers draw their start from the run's generator.
-    """
-    x0 = start.best()
-    if x0 is not None:
-        return x0
-    require_finite(ev.lower, ev.upper, f"{who} (started without a start point)")
-    if rng is None:
-        return 0.5 * (ev.lower + ev.upper)
-    return ev.lower + rng.random(ev.n) * (ev.upper - ev.lower)
-
-
-def require_stop_rule(ev: Evaluator, who: str, own_cap: float | None = None) -> None:
-    """Refuse a run that nothing would end (no budget, no time limit, no cap of the peer's own)."""
-    if own_cap is None and np.isinf(ev.remaining) and ev.max_time is None:
-        raise ParameterError(f"{who} never stops by itself: give max_evals, max_time or the peer's own cap")
 
 
 class Projected:

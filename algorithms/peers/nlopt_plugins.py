@@ -28,18 +28,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, ClassVar, Literal
+from typing import Any, ClassVar, Literal, TypeVar
 
 import nlopt
 import numpy as np
 
-from optframe.algorithm import Algorithm, Outcome, Start
-from optframe.bounds import require_finite
+from optframe.algorithm import Algorithm, Outcome, Start, require_stop_rule, start_point
 from optframe.evaluator import Evaluator
 from optframe.params import Params, param
 from optframe.result import Stopping
 
-from ._common import Projected, require_stop_rule, start_point
+from ._common import Projected
 
 #: NLopt's result codes -> optframe stop reasons (NLopt's SUCCESS is a generic "converged").
 _REASONS = {
@@ -97,7 +96,10 @@ class NloptParams(Params):
     ftol_abs: float | None = param(None, "stop when f changes by less than ftol_abs", low=0, low_open=True)
 
 
-class NloptAlgorithm(Algorithm):
+NP = TypeVar("NP", bound=NloptParams)
+
+
+class NloptAlgorithm(Algorithm[NP]):
     """Base of the NLopt stages: subclasses set ``algorithm`` (the NLopt constant's name).
 
     ``run`` seeds NLopt's process-global generator from ``rng`` (``nlopt.srand``) just before
@@ -105,7 +107,7 @@ class NloptAlgorithm(Algorithm):
     """
 
     algorithm: ClassVar[str] = ""
-    Params = NloptParams
+    params_type = NloptParams
 
     def run(self, evaluator: Evaluator, start: Start, rng: np.random.Generator, stopping: Stopping) -> Outcome:
         opt = nlopt.opt(getattr(nlopt, self.algorithm), evaluator.n)
@@ -160,22 +162,21 @@ class NloptGlobalParams(NloptParams):
     population: int | None = param(None, "population / points per iteration (None: NLopt's default)", low=1)
 
 
-class NloptGlobal(NloptAlgorithm):
+class NloptGlobal(NloptAlgorithm[NP]):
     """Base of the global NLopt stages: finite bounds; x0 = best start point or a uniform draw."""
 
     role = "global"
     stochastic = True
-    Params = NloptGlobalParams
+    params_type = NloptGlobalParams
 
     def _configure(self, opt: Any, ev: Evaluator) -> None:
-        require_finite(ev.lower, ev.upper, self.name)
         require_stop_rule(ev, self.name, self.params.maxeval)
         population = getattr(self.params, "population", None)  # DIRECT-L and AGS have none
         if population is not None:
             opt.set_population(population)
 
     def _x0(self, start: Start, ev: Evaluator, rng: np.random.Generator) -> np.ndarray:
-        return start_point(start, ev, self.name, rng)
+        return start_point(ev, start, rng)
 
 
 @dataclass(frozen=True)
@@ -185,8 +186,11 @@ class MlslParams(NloptGlobalParams):
     local_xtol_rel: float | None = param(1e-6, "the local optimiser's xtol_rel", low=0, low_open=True)
 
 
-class _Mlsl(NloptGlobal):
-    Params = MlslParams
+MP = TypeVar("MP", bound=MlslParams)
+
+
+class _Mlsl(NloptGlobal[MP]):
+    params_type = MlslParams
 
     def _configure(self, opt: Any, ev: Evaluator) -> None:
         super()._configure(opt, ev)
@@ -200,7 +204,7 @@ class _Mlsl(NloptGlobal):
             opt.set_local_optimizer(local)
 
 
-class GnMlslLds(_Mlsl):
+class GnMlslLds(_Mlsl[MlslParams]):
     """NLopt GN_MLSL_LDS: multi-level single linkage (Kan & Timmer 1987) on a Sobol' sequence.
 
     Local optimiser configurable with ``local`` (NLopt's default LN_COBYLA when None).
@@ -215,7 +219,7 @@ class GMlslParams(MlslParams):
     local: LocalName = param("ld_lbfgs", "local optimiser (G_MLSL_LDS requires one)")
 
 
-class GMlslLds(_Mlsl):
+class GMlslLds(_Mlsl[GMlslParams]):
     """NLopt G_MLSL_LDS: MLSL on a Sobol' sequence with a user-chosen local optimiser.
 
     ``local`` names it (default LD_LBFGS: the analytic gradient, else the evaluator's counted
@@ -224,24 +228,23 @@ class GMlslLds(_Mlsl):
 
     name = "nlopt:g_mlsl_lds"
     algorithm = "G_MLSL_LDS"
-    Params = GMlslParams
 
 
-class GnCrs2Lm(NloptGlobal):
+class GnCrs2Lm(NloptGlobal[NloptGlobalParams]):
     """NLopt GN_CRS2_LM: controlled random search with local mutation (Kaelo & Ali 2006)."""
 
     name = "nlopt:gn_crs2_lm"
     algorithm = "GN_CRS2_LM"
 
 
-class GnIsres(NloptGlobal):
+class GnIsres(NloptGlobal[NloptGlobalParams]):
     """NLopt GN_ISRES: improved stochastic ranking evolution strategy (Runarsson & Yao 2005)."""
 
     name = "nlopt:gn_isres"
     algorithm = "GN_ISRES"
 
 
-class GnEsch(NloptGlobal):
+class GnEsch(NloptGlobal[NloptGlobalParams]):
     """NLopt GN_ESCH: the evolutionary algorithm of da Silva Santos et al. (2010)."""
 
     name = "nlopt:gn_esch"
@@ -253,22 +256,20 @@ class DeterministicGlobalParams(NloptParams):
     """Global stages without a population setting."""
 
 
-class GnDirectL(NloptGlobal):
+class GnDirectL(NloptGlobal[DeterministicGlobalParams]):
     """NLopt GN_DIRECT_L: locally biased DIRECT (Gablonsky & Kelley 2001); deterministic."""
 
     name = "nlopt:gn_direct_l"
     algorithm = "GN_DIRECT_L"
     stochastic = False
-    Params = DeterministicGlobalParams
 
 
-class GnAgs(NloptGlobal):
+class GnAgs(NloptGlobal[DeterministicGlobalParams]):
     """NLopt GN_AGS: the AGS space-filling-curve global search (Sergeyev et al.); deterministic."""
 
     name = "nlopt:gn_ags"
     algorithm = "GN_AGS"
     stochastic = False
-    Params = DeterministicGlobalParams
 
 
 # --------------------------------------------------------------------------- local stages
@@ -280,20 +281,19 @@ class NloptLocalParams(NloptParams):
                                        low=0, low_open=True)
 
 
-class NloptLocal(NloptAlgorithm):
+class NloptLocal(NloptAlgorithm[NloptLocalParams]):
     """Base of the local NLopt stages: start at the best start point (or the box centre)."""
 
     role = "local"
     stochastic = False
     needs_finite_bounds = False
-    Params = NloptLocalParams
 
     def _configure(self, opt: Any, ev: Evaluator) -> None:
         if self.params.initial_step is not None:
             opt.set_initial_step(self.params.initial_step)
 
     def _x0(self, start: Start, ev: Evaluator, rng: np.random.Generator) -> np.ndarray:
-        return start_point(start, ev, self.name)
+        return start_point(ev, start)
 
 
 class LdLbfgs(NloptLocal):

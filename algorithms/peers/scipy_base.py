@@ -11,15 +11,16 @@ chain driver turns the signal into a Result with the best point seen.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any, ClassVar, Literal
+from typing import Any, ClassVar, Literal, TypeVar
 
 import numpy as np
 
-from optframe.algorithm import Algorithm, Outcome, Start
+from optframe.algorithm import Algorithm, Outcome, Start, require_stop_rule
 from optframe.evaluator import Evaluator
+from optframe.params import Params
 from optframe.result import Stopping
 
-from ._common import Projected, require_stop_rule
+from ._common import Projected
 
 #: An evaluation cap that never binds before the evaluator's budget (scipy's C codes take an int).
 UNCAPPED = 2**31 - 1
@@ -30,7 +31,10 @@ FD_DOC = ("finite differences when the problem has no analytic gradient: 'scipy'
           "forward differences) or 'evaluator' (the evaluator's counted central differences)")
 
 
-class ScipyAlgorithm(Algorithm):
+SP = TypeVar("SP", bound=Params)
+
+
+class ScipyAlgorithm(Algorithm[SP]):
     """Base class: subclasses implement :meth:`_solve` (call scipy) and :meth:`_reason`."""
 
     stochastic: ClassVar[bool] = False

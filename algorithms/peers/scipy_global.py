@@ -16,12 +16,12 @@ from typing import Any, Literal
 
 import numpy as np
 
-from optframe.algorithm import Start
+from optframe.algorithm import Start, start_point
 from optframe.errors import ParameterError
 from optframe.params import Params, param
 from optframe.result import Stopping
 
-from ._common import Projected, start_point
+from ._common import Projected
 from .scipy_base import FD_DOC, FdChoice, ScipyAlgorithm, message_of
 
 LocalMethod = Literal["L-BFGS-B", "SLSQP", "Powell", "Nelder-Mead"]
@@ -60,7 +60,7 @@ class DEParams(Params):
                 "DEParams: vectorized=True evaluates whole generations, so it needs updating='deferred'")
 
 
-class DifferentialEvolution(ScipyAlgorithm):
+class DifferentialEvolution(ScipyAlgorithm[DEParams]):
     """scipy.optimize.differential_evolution (Storn & Price), one batch per generation.
 
     Started from a population (a previous stage's), that population, topped up uniformly to
@@ -70,7 +70,6 @@ class DifferentialEvolution(ScipyAlgorithm):
     """
 
     name = "scipy:de"
-    Params = DEParams
     role = "global"
     stochastic = True
 
@@ -124,7 +123,7 @@ class DualAnnealingParams(Params):
     fd: FdChoice = param("scipy", FD_DOC + " (local searches)")
 
 
-class DualAnnealing(ScipyAlgorithm):
+class DualAnnealing(ScipyAlgorithm[DualAnnealingParams]):
     """scipy.optimize.dual_annealing: generalised simulated annealing with L-BFGS-B local searches.
 
     Starts from the best start point when there is one. scipy has no per-iteration hook here,
@@ -133,7 +132,6 @@ class DualAnnealing(ScipyAlgorithm):
     """
 
     name = "scipy:dual_annealing"
-    Params = DualAnnealingParams
     role = "global"
     stochastic = True
 
@@ -172,7 +170,7 @@ class ShgoParams(Params):
     fd: FdChoice = param("scipy", FD_DOC + " (local searches)")
 
 
-class Shgo(ScipyAlgorithm):
+class Shgo(ScipyAlgorithm[ShgoParams]):
     """scipy.optimize.shgo: simplicial homology global optimisation (Endres et al. 2018).
 
     Deterministic (its Sobol and Halton samples are fixed); ignores start points. shgo calls
@@ -184,7 +182,6 @@ class Shgo(ScipyAlgorithm):
     """
 
     name = "scipy:shgo"
-    Params = ShgoParams
     role = "global"
 
     def _solve(self, obj: Projected, start: Start, rng: np.random.Generator, stopping: Stopping) -> Any:
@@ -225,7 +222,7 @@ class DirectParams(Params):
     len_tol: float = param(1e-6, "stop when the best rectangle's relative side measure is below this", low=0, high=1)
 
 
-class Direct(ScipyAlgorithm):
+class Direct(ScipyAlgorithm[DirectParams]):
     """scipy.optimize.direct: DIviding RECTangles (Jones et al. 1993), DIRECT-L by default.
 
     Deterministic; ignores start points. Stops as ``budget`` (its evaluation cap), ``max_iter``
@@ -233,7 +230,6 @@ class Direct(ScipyAlgorithm):
     """
 
     name = "scipy:direct"
-    Params = DirectParams
     role = "global"
 
     def _solve(self, obj: Projected, start: Start, rng: np.random.Generator, stopping: Stopping) -> Any:
@@ -264,7 +260,7 @@ class BasinhoppingParams(Params):
     fd: FdChoice = param("scipy", FD_DOC + " (local minimiser)")
 
 
-class Basinhopping(ScipyAlgorithm):
+class Basinhopping(ScipyAlgorithm[BasinhoppingParams]):
     """scipy.optimize.basinhopping (Wales & Doye 1997) with a bounded local minimiser.
 
     Starts from the best start point, or a uniform point drawn from the run's generator. Jumps
@@ -273,7 +269,6 @@ class Basinhopping(ScipyAlgorithm):
     """
 
     name = "scipy:basinhopping"
-    Params = BasinhoppingParams
     role = "global"
     stochastic = True
     needs_finite_bounds = False
@@ -282,7 +277,7 @@ class Basinhopping(ScipyAlgorithm):
         from scipy.optimize import basinhopping
 
         p = self.params
-        x0 = start_point(start, obj.ev, self.name, rng)
+        x0 = start_point(obj.ev, start, rng)
         if p.local in _GRADIENT_METHODS:
             fun, jac = self.fused(obj, p.fd)
         else:

@@ -12,15 +12,15 @@ disabled so that the run's budget is the one limit.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 
-from optframe.algorithm import Start
+from optframe.algorithm import Start, start_point
 from optframe.params import Params, param
 from optframe.result import Stopping
 
-from ._common import Projected, start_point
+from ._common import Projected
 from .scipy_base import FD_DOC, UNCAPPED, FdChoice, ScipyAlgorithm, message_of
 
 
@@ -38,7 +38,10 @@ class GradientLocalParams(LocalParams):
     fd: FdChoice = param("scipy", FD_DOC)
 
 
-class ScipyLocal(ScipyAlgorithm):
+LP = TypeVar("LP", bound=LocalParams)
+
+
+class ScipyLocal(ScipyAlgorithm[LP]):
     """Base of the :func:`scipy.optimize.minimize` stages: subclasses set ``method`` and options."""
 
     role = "local"
@@ -49,7 +52,7 @@ class ScipyLocal(ScipyAlgorithm):
     def _solve(self, obj: Projected, start: Start, rng: np.random.Generator, stopping: Stopping) -> Any:
         from scipy.optimize import minimize
 
-        x0 = start_point(start, obj.ev, self.name)
+        x0 = start_point(obj.ev, start)
         fun, jac = self.fused(obj, self.params.fd) if self.uses_gradient else (obj.fun, None)
         options = self._options(obj, stopping)
         cap = stopping.iteration_cap(self.params.max_iter)
@@ -74,14 +77,13 @@ class LbfgsbParams(GradientLocalParams):
     maxls: int = param(20, "line-search steps per iteration", low=1)
 
 
-class Lbfgsb(ScipyLocal):
+class Lbfgsb(ScipyLocal[LbfgsbParams]):
     """scipy L-BFGS-B (Byrd, Lu, Nocedal & Zhu 1995): bounded limited-memory quasi-Newton.
 
     Stops as ``gtol``, ``ftol``, ``max_iter`` or ``stalled`` (an abnormal line search).
     """
 
     name = "scipy:lbfgsb"
-    Params = LbfgsbParams
     method = "L-BFGS-B"
     uses_gradient = True
 
@@ -105,14 +107,13 @@ class SlsqpParams(GradientLocalParams):
     ftol: float = param(1e-6, "precision goal for f in the stopping test", low=0, low_open=True)
 
 
-class Slsqp(ScipyLocal):
+class Slsqp(ScipyLocal[SlsqpParams]):
     """scipy SLSQP (Kraft 1988): sequential least-squares quadratic programming, bounded.
 
     Stops as ``ftol``, ``max_iter`` or ``stalled`` (any of SLSQP's failure modes).
     """
 
     name = "scipy:slsqp"
-    Params = SlsqpParams
     method = "SLSQP"
     uses_gradient = True
 
@@ -130,14 +131,13 @@ class PowellParams(LocalParams):
     ftol: float = param(1e-4, "relative tolerance on f between iterations", low=0, low_open=True)
 
 
-class Powell(ScipyLocal):
+class Powell(ScipyLocal[PowellParams]):
     """scipy Powell: conjugate-direction search without derivatives, bounded line searches.
 
     Stops as ``converged`` (its ``xtol``/``ftol`` test), ``max_iter`` or ``stalled``.
     """
 
     name = "scipy:powell"
-    Params = PowellParams
     method = "Powell"
 
     def _options(self, obj: Projected, stopping: Stopping) -> dict[str, Any]:
@@ -157,14 +157,13 @@ class NelderMeadParams(LocalParams):
     adaptive: bool = param(False, "dimension-adapted coefficients (Gao & Han 2012)")
 
 
-class NelderMead(ScipyLocal):
+class NelderMead(ScipyLocal[NelderMeadParams]):
     """scipy Nelder-Mead simplex (Nelder & Mead 1965), with points kept in the box.
 
     Stops as ``converged`` (both ``xatol`` and ``fatol`` met) or ``max_iter``.
     """
 
     name = "scipy:nelder_mead"
-    Params = NelderMeadParams
     method = "Nelder-Mead"
 
     def _options(self, obj: Projected, stopping: Stopping) -> dict[str, Any]:
@@ -185,7 +184,7 @@ class TrustConstrParams(GradientLocalParams):
     initial_tr_radius: float = param(1.0, "initial trust radius", low=0, low_open=True)
 
 
-class TrustConstr(ScipyLocal):
+class TrustConstr(ScipyLocal[TrustConstrParams]):
     """scipy trust-constr (Byrd, Hribar & Nocedal 1999): interior point on the box, BFGS Hessian.
 
     The bounds are not ``keep_feasible`` (scipy's default): with it, trust-constr stops at once
@@ -194,7 +193,6 @@ class TrustConstr(ScipyLocal):
     """
 
     name = "scipy:trust_constr"
-    Params = TrustConstrParams
     method = "trust-constr"
     uses_gradient = True
 

@@ -1,0 +1,6 @@
+"""``python -m optframe``: the ``optframe`` command line."""
+
+from .cli import main
+
+if __name__ == "__main__":
+    raise SystemExit(main())
