@@ -3,6 +3,9 @@
 Each algorithm declares a frozen dataclass of parameters whose fields are made with
 :func:`param`; the base class checks types and ranges when an instance is built, so a spec
 string like ``em(m=1.5)`` fails at once with a message naming the parameter and the value.
+Field types: ``int``, ``float``, ``bool``, ``str``, ``Literal[...]``, ``X | None`` and tuples of
+these (``tuple[float, ...]`` any length, ``tuple[float, float]`` fixed), which accept any
+sequence of numbers (tuple, list, 1-D array) and apply the field's range to every item.
 """
 
 from __future__ import annotations
@@ -59,6 +62,11 @@ class Params:
 
 
 def _type_name(tp: Any) -> str:
+    if get_origin(tp) is tuple:
+        args = get_args(tp)
+        inner = f"{_type_name(args[0])}, ..." if len(args) == 2 and args[1] is Ellipsis else ", ".join(
+            _type_name(a) for a in args)
+        return f"tuple[{inner}]"
     if get_origin(tp) is Literal:
         return " | ".join(repr(a) for a in get_args(tp))
     if get_origin(tp) is Union or str(get_origin(tp)) == "<class 'types.UnionType'>":
@@ -67,8 +75,11 @@ def _type_name(tp: Any) -> str:
 
 
 def _coerce(value: Any, tp: Any, who: str) -> Any:
-    """Check ``value`` against a simple annotation (int, float, bool, str, Literal, Optional)."""
+    """Check ``value`` against a simple annotation (int, float, bool, str, Literal, Optional,
+    and tuples of these: ``tuple[float, ...]`` or ``tuple[float, float]``)."""
     origin = get_origin(tp)
+    if origin is tuple:
+        return _coerce_tuple(value, tp, who)
     if origin is Literal:
         if value in get_args(tp):
             return value
@@ -106,7 +117,26 @@ def _coerce(value: Any, tp: Any, who: str) -> Any:
     raise ParameterError(f"{who} must be {_type_name(tp)}; got {value!r} ({type(value).__name__})")
 
 
+def _coerce_tuple(value: Any, tp: Any, who: str) -> tuple[Any, ...]:
+    """A sequence of values (a tuple, a list or a 1-D array) as a tuple, each item checked."""
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__iter__") or getattr(value, "ndim", 1) != 1:
+        raise ParameterError(f"{who} must be {_type_name(tp)}; got {value!r} ({type(value).__name__})")
+    items = list(value.tolist() if hasattr(value, "tolist") else value)
+    args = get_args(tp)
+    if len(args) == 2 and args[1] is Ellipsis:
+        kinds = [args[0]] * len(items)
+    elif len(args) == len(items):
+        kinds = list(args)
+    else:
+        raise ParameterError(f"{who} must be {_type_name(tp)} ({len(args)} items); got {value!r} ({len(items)} items)")
+    return tuple(_coerce(item, kind, f"{who}[{i}]") for i, (item, kind) in enumerate(zip(items, kinds)))
+
+
 def _check_range(value: Any, f: dataclasses.Field, who: str) -> None:
+    if isinstance(value, tuple):  # a sequence parameter: the range holds for every item
+        for i, item in enumerate(value):
+            _check_range(item, f, f"{who}[{i}]")
+        return
     if not isinstance(value, (int, float)) or isinstance(value, bool):
         return
     low, high = f.metadata.get("low"), f.metadata.get("high")

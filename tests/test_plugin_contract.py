@@ -1,0 +1,169 @@
+"""The plugin contract: typed parameters, declared stop reasons, sequence parameters, the core
+services plugins share (start point, stop-rule check, finite bounds), ``python -m optframe``."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+import optframe
+from optframe.algorithm import Algorithm, Outcome, Start, require_stop_rule, start_point
+from optframe.errors import BoundsError, ParameterError, RegistryError
+from optframe.params import Params, param
+from optframe.result import CONVERGED, STOP_REASONS, declare_stop_reason, stop_reason
+
+
+@dataclass(frozen=True)
+class SwarmParams(Params):
+    m: int = param(4, "swarm size", low=1)
+    weights: tuple[float, ...] = param((0.5, 0.5), "inertia weights, one per phase", low=0, high=1)
+    span: tuple[float, float] = param((0.0, 1.0), "fraction of the box to sample")
+
+
+class Swarm(Algorithm[SwarmParams]):
+    """Samples ``m`` points, then declares its own stop reason."""
+
+    name = "test-swarm"
+    stop_reasons = {"swarm_collapsed": ("converged", "the swarm collapsed to one point")}
+
+    def run(self, evaluator, start, rng, stopping):
+        lo, hi = self.params.span
+        X = evaluator.lower + (lo + (hi - lo) * rng.random((self.params.m, evaluator.n))) * (
+            evaluator.upper - evaluator.lower)
+        evaluator.batch(X)
+        evaluator.iteration()
+        return Outcome("swarm_collapsed", f"weights {self.params.weights}")
+
+
+def test_params_type_comes_from_the_generic_parameter():
+    assert Swarm.params_type is SwarmParams
+    s = Swarm(m=3)
+    assert isinstance(s.params, SwarmParams) and s.params.m == 3
+    from optframe.algorithms.bfgs import BFGS, BFGSParams
+    from optframe.algorithms.em import EM, EMParams
+
+    assert EM.params_type is EMParams and BFGS.params_type is BFGSParams
+    assert "Params" not in EM.__dict__  # the built-ins use the typed spelling
+
+
+def test_a_declared_stop_reason_has_a_category():
+    assert stop_reason("swarm_collapsed").category == "converged"
+    assert "swarm_collapsed" in STOP_REASONS and "swarm_collapsed" in CONVERGED
+    problem = optframe.FunctionProblem(lambda x: float(x @ x), [(-1, 1)] * 2)
+    res = optframe.minimize(problem, method=Swarm(m=5), seed=0, max_evals=50)
+    assert res.stop_reason == "swarm_collapsed" and res.nfev == 5
+    assert res.message.startswith("the swarm collapsed to one point: weights (0.5, 0.5)")
+    assert res.success  # converged, and the problem has no judge of its own
+
+
+def test_an_undeclared_stop_reason_lists_the_valid_ones():
+    with pytest.raises(ParameterError, match=r"unknown stop reason 'swarm_colapsed'.*Valid stop reasons: .*budget"):
+        Outcome("swarm_colapsed")
+
+
+def test_stop_reason_categories_are_closed_and_consistent():
+    with pytest.raises(ParameterError, match="category must be one of converged, stopped, failed"):
+        declare_stop_reason("test_odd", "finished", "?")
+    with pytest.raises(RegistryError, match="'gtol' is already declared as 'converged'"):
+        declare_stop_reason("gtol", "failed", "?")
+    declare_stop_reason("gtol", "converged", "again")  # the same meaning again is fine
+    assert {stop_reason(r).category for r in ("budget", "max_iter", "time", "callback")} == {"stopped"}
+    assert {stop_reason(r).category for r in ("stalled", "nonfinite")} == {"failed"}
+
+
+def test_sequence_parameters_from_python_and_spec():
+    assert Swarm(weights=[0.1, 0.2, 0.3]).params.weights == (0.1, 0.2, 0.3)
+    assert Swarm(weights=np.array([1, 0])).params.weights == (1.0, 0.0)
+    with pytest.raises(ParameterError, match=r"SwarmParams.weights\[1\] = 2.0 is outside \[0, 1\]"):
+        Swarm(weights=(0.5, 2.0))
+    with pytest.raises(ParameterError, match=r"span must be tuple\[float, float\] \(2 items\); got \(0.1,\)"):
+        Swarm(span=(0.1,))
+    with pytest.raises(ParameterError, match=r"weights\[0\] must be float; got 'a'"):
+        Swarm(weights=("a",))
+    with pytest.raises(ParameterError, match=r"weights must be tuple\[float, \.\.\.\]; got 0.5 \(float\)"):
+        Swarm(weights=0.5)
+    optframe.register_algorithm("test-swarm", Swarm)
+    try:
+        problem = optframe.FunctionProblem(lambda x: float(x @ x), [(-1, 1)] * 2)
+        res = optframe.minimize(problem, method="test-swarm(weights=(1.0, 2e-1), span=[0.2, 0.4])", seed=1)
+        assert res.method == "test-swarm(weights=(1.0, 0.2), span=(0.2, 0.4))"
+        again = optframe.minimize(problem, method=res.method, seed=1)
+        np.testing.assert_array_equal(again.x, res.x)
+    finally:
+        optframe.registry.algorithms.remove("test-swarm")
+
+
+def test_start_point_is_one_service():
+    problem = optframe.FunctionProblem(lambda x: float(x @ x), [(-2, 4), (None, 3), (1, None)])
+    ev = optframe.Evaluator(problem)
+    np.testing.assert_array_equal(start_point(ev, Start()), [1.0, 0.0, 1.0])  # centre; nearest 0 if unbounded
+    given = Start(np.array([[0.5, 0.5, 1.5], [1.0, 1.0, 2.0]]), np.array([3.0, 1.0]))
+    np.testing.assert_array_equal(start_point(ev, given), [1.0, 1.0, 2.0])  # the best start point
+    with pytest.raises(BoundsError, match="needs finite bounds"):
+        start_point(ev, Start(), np.random.default_rng(0))
+    box = optframe.Evaluator(optframe.FunctionProblem(lambda x: 0.0, [(0, 1)] * 3))
+    x = start_point(box, Start(), np.random.default_rng(0))
+    np.testing.assert_array_equal(x, np.random.default_rng(0).random(3))
+
+
+def test_require_stop_rule_is_one_service():
+    ev = optframe.Evaluator(optframe.FunctionProblem(lambda x: 0.0, [(0, 1)]))
+    with pytest.raises(ParameterError, match="swarm never stops by itself"):
+        require_stop_rule(ev, "swarm")
+    require_stop_rule(ev, "swarm", cap=10)
+    require_stop_rule(optframe.Evaluator(ev.problem, max_evals=5), "swarm")
+    for method in ("random_search", "mdfp(max_iter=None)", "bfgs(max_iter=None)", "scipy:de(max_iter=None)"):
+        with pytest.raises(ParameterError, match="never stops by itself"):
+            optframe.minimize(lambda x: float(x @ x), [(0, 1)] * 2, method=method, max_evals=None)
+
+
+def test_the_chain_checks_finite_bounds_for_every_stage_that_needs_them():
+    fun = lambda x: float(x @ x)  # noqa: E731
+    with pytest.raises(BoundsError, match=r"^em needs finite bounds"):
+        optframe.minimize(fun, [(0, 1), (0, None)], method="bfgs>em", x0=[0.5, 0.5])
+    with pytest.raises(BoundsError, match=r"^nlopt:gn_crs2_lm needs finite bounds"):
+        optframe.minimize(fun, [(0, 1), (0, None)], method="nlopt:gn_crs2_lm", x0=[0.5, 0.5])
+    assert optframe.minimize(fun, [(0, 1), (0, None)], method="bfgs", max_evals=50).fun < 1e-12
+
+
+def test_update_rules_are_objects_and_steps_are_values():
+    from optframe.algorithms.bfgs import BFGS
+    from optframe.algorithms.dfp import DFP
+    from optframe.algorithms.quasi_newton import (
+        BFGS_UPDATE,
+        DFP_UPDATE,
+        FixedStep,
+        LineSearchMethod,
+        QuasiNewton,
+        Step,
+        StepFailure,
+        bfgs_update,
+        dfp_update,
+    )
+
+    assert issubclass(DFP, LineSearchMethod) and issubclass(BFGS, LineSearchMethod)
+    assert DFP.update is DFP_UPDATE and BFGS.update is BFGS_UPDATE
+    rng = np.random.default_rng(3)
+    H, p, q = np.eye(3), rng.random(3), rng.random(3)
+    np.testing.assert_array_equal(DFP_UPDATE.update(H, p, q), dfp_update(H, p, q))
+    np.testing.assert_array_equal(BFGS_UPDATE.update(H, p, q), bfgs_update(H, p, q))
+    assert QuasiNewton("bfgs", FixedStep(0.1), gtol=1e-6, cap=1).update is BFGS_UPDATE
+    with pytest.raises(ParameterError, match="unknown inverse-Hessian update 'sr1'"):
+        QuasiNewton("sr1", FixedStep(0.1), gtol=1e-6, cap=1)
+    ev = optframe.Evaluator(optframe.FunctionProblem(lambda x: float(x @ x), [(0, 1)] * 2, jac=lambda x: 2 * x))
+    x = np.array([1.0, 1.0])
+    f, g = ev.value_and_grad(x)
+    assert isinstance(FixedStep(0.25)(ev, x, f, g, -g, None), Step)
+    failed = FixedStep(0.25)(ev, x, f, g, g, None)  # uphill into the corner: the projected step is zero
+    assert isinstance(failed, StepFailure) and "projected step is zero" in failed.reason
+
+
+def test_python_dash_m_optframe():
+    out = subprocess.run([sys.executable, "-m", "optframe", "solve", "hedar:branin", "--seed", "1",
+                          "--max-evals", "200", "--json"], capture_output=True, text=True, check=True).stdout
+    assert '"nfev": 200' in out
+    assert subprocess.run([sys.executable, "-m", "optframe"], capture_output=True).returncode == 2  # help
