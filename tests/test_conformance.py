@@ -1,92 +1,145 @@
-"""The conformance suite: every registered algorithm (and alias) obeys the contracts.
+"""The conformance suite: every registered algorithm (and alias) and every Hedar problem obey
+the contracts, checked by the shipped kit :mod:`optframe.testing` (the one a third-party
+package runs on its own plugins, as the README's example package does below).
 
-It is parametrised over the registry, so every new plugin is checked automatically:
+Algorithms are parametrised over the registry, so every new plugin is checked automatically:
 every evaluated point lies inside the bounds; the budget is never exceeded, counted
 independently of the evaluator by wrapping the user's function; nfev/njev equal that count;
 the same seed gives the identical result and different seeds differ for stochastic
-algorithms; ``success`` agrees with the known optimum.
+algorithms; ``success`` agrees with the known optimum. Problems: the gradient against central
+differences, ``f(x_star) = f_star``, batch = row by row.
 """
 
 from __future__ import annotations
+
+import re
+import sys
+import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import optframe
-from optframe.registry import algorithms
+from optframe import testing
+from optframe.problems.hedar import FAMILY as HEDAR
+from optframe.registry import algorithms, problems
 
-from support import SHIFT, make_sphere
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
 
-BUDGET = 300
+ROOT = Path(__file__).resolve().parents[1]
 NAMES = algorithms.names()
 
 
-def _run(name: str, seed: int, *, with_gradient: bool = True, budget: int = BUDGET, x0=None):
-    problem, rec = make_sphere(with_gradient)
-    result = optframe.make_algorithm(name).run(
-        problem, x0=x0, seed=seed, stopping=optframe.Stopping(max_evals=budget, max_iter=200)
-    )
-    return result, rec
+@pytest.mark.parametrize("check", list(testing.ALGORITHM_CHECKS))
+@pytest.mark.parametrize("name", NAMES)
+def test_algorithm_conforms(name, check):
+    testing.ALGORITHM_CHECKS[check](name)
 
 
-@pytest.fixture(params=NAMES)
-def name(request):
-    return request.param
+#: Hedar problems at their default dimension, plus a few at other dimensions.
+HEDAR_CASES = [f"hedar:{hid}" for hid in sorted(HEDAR)] + [
+    "hedar:rosenbrock(n=3)", "hedar:michalewicz(n=5)", "hedar:trid(n=6)", "hedar:zakharov(n=7)"]
 
 
-@pytest.mark.parametrize("with_gradient", [True, False], ids=["analytic", "fd"])
-def test_points_inside_bounds_and_budget_respected(name, with_gradient):
-    result, rec = _run(name, seed=1, with_gradient=with_gradient)
-    pts = rec.all_points
-    assert pts.size, f"{name} evaluated nothing"
-    assert np.all(pts >= -1.0) and np.all(pts <= 1.0), f"{name} evaluated outside the bounds"
-    assert rec.nfev <= BUDGET, f"{name} exceeded the budget: {rec.nfev} > {BUDGET}"
-    assert result.nfev == rec.nfev
-    if with_gradient:
-        assert result.njev == rec.grad_calls
+@pytest.mark.parametrize("spec", HEDAR_CASES)
+def test_hedar_problem_conforms(spec):
+    testing.check_problem(spec)
 
 
-def test_tiny_budget_is_exact(name):
-    result, rec = _run(name, seed=2, budget=7)
-    assert rec.nfev <= 7 and result.nfev == rec.nfev
+# --------------------------------------------------------------------- the kit fails when it should
+class _Leaky(optframe.Algorithm[optframe.Params]):
+    """Evaluates outside the box behind the evaluator's back (a broken plugin)."""
+
+    name = "leaky"
+    stochastic = False
+
+    def run(self, evaluator, start, rng, stopping):
+        evaluator.problem.evaluate(evaluator.upper)  # uncounted: the kit's own count sees it
+        evaluator(evaluator.lower)
+        return optframe.Outcome("converged")
 
 
-def test_same_seed_same_result_and_seeds_matter(name):
-    a, rec_a = _run(name, seed=3)
-    b, rec_b = _run(name, seed=3)
-    np.testing.assert_array_equal(a.x, b.x)
-    assert (a.fun, a.nfev, a.njev, a.nit, a.stop_reason) == (b.fun, b.nfev, b.njev, b.nit, b.stop_reason)
-    np.testing.assert_array_equal(rec_a.all_points, rec_b.all_points)
-    if optframe.make_algorithm(name).stochastic:
-        c, rec_c = _run(name, seed=4)
-        n = min(len(rec_a.all_points), len(rec_c.all_points))
-        assert not np.array_equal(rec_a.all_points[:n], rec_c.all_points[:n]), f"{name} ignores its seed"
+class _Seedless(optframe.Algorithm[optframe.Params]):
+    """Claims to be stochastic but ignores its generator."""
+
+    name = "seedless"
+
+    def run(self, evaluator, start, rng, stopping):
+        evaluator(0.5 * (evaluator.lower + evaluator.upper))
+        return optframe.Outcome("converged")
 
 
-def test_success_agrees_with_the_known_optimum(name):
-    result, _ = _run(name, seed=5)
-    assert isinstance(result.success, bool)
-    assert result.success == (abs(result.fun - 0.0) <= 1e-6)
-    assert result.fun == pytest.approx(float(((result.x - SHIFT) ** 2).sum()), abs=1e-15)
+class _BadGradient(optframe.Problem):
+    def __init__(self):
+        super().__init__(-1.0, 1.0, n=2, name="bad-gradient", f_star=0.0, x_star=np.zeros(2))
+
+    def _evaluate(self, X):
+        return (X ** 2).sum(axis=1)
+
+    def _gradient(self, X):
+        return 2.0 * X + 1e-3  # off by a constant
 
 
-def test_starts_from_a_point_and_a_population(name):
-    point = np.array([0.9, 0.9, 0.9])
-    result, rec = _run(name, seed=6, x0=point)
-    assert np.all(rec.all_points >= -1.0) and np.all(rec.all_points <= 1.0)
-    assert result.nfev == rec.nfev <= BUDGET and np.isfinite(result.fun)
-    population = np.random.default_rng(0).uniform(-1, 1, (6, 3))
-    result, rec = _run(name, seed=6, x0=population)
-    assert np.all(rec.all_points >= -1.0) and np.all(rec.all_points <= 1.0)
-    assert result.nfev == rec.nfev <= BUDGET
+def test_the_kit_catches_broken_plugins():
+    with pytest.raises(AssertionError, match="leaky.*nfev = 1, but the function saw 2 points"):
+        testing.check_bounds_and_budget(_Leaky())
+    with pytest.raises(AssertionError, match="seedless is marked stochastic but ignores its seed"):
+        testing.check_seed_sensitivity(_Seedless)
+    with pytest.raises(AssertionError, match="bad-gradient: the gradient differs from central differences"):
+        testing.check_gradient(_BadGradient())
+    with pytest.raises(AssertionError, match=r"bad-gradient: f\(x_star\)"):
+        p = _BadGradient()
+        p.f_star = -1.0
+        testing.check_optimum(p)
 
 
-def test_result_fields(name):
-    result, _ = _run(name, seed=7)
-    assert result.stop_reason in optframe.result.STOP_REASONS
-    assert result.message
-    assert result.time >= 0
-    assert result.trace.ndim == 2 and result.trace.shape[1] == 2
-    if len(result.trace):
-        assert result.trace[-1, 1] == result.fun
-        assert np.all(np.diff(result.trace[:, 1]) < 0)
+# --------------------------------------------------------------------- the README's plugin package
+def _readme_package() -> tuple[dict[str, str], str]:
+    """The README plugin section's files (``# mypackage/<file>.py`` blocks) and its TOML."""
+    text = (ROOT / "README.md").read_text()
+    section = text.split("## Adding an algorithm or a problem from your own package", 1)[1].split("\n## ", 1)[0]
+    files = {m.group(1): m.group(0) for m in re.finditer(r"(?ms)^# mypackage/(\w+\.py)\n.*?(?=^```)", section)}
+    toml = re.search(r"(?s)```toml\n(.*?)```", section)
+    assert files and toml, "the README's plugin section lost its example"
+    return files, toml.group(1)
+
+
+@pytest.fixture
+def readme_package(tmp_path, monkeypatch):
+    """The README's example written as a separate installed distribution (a dist-info with its
+    entry points on sys.path, as pip would leave it), removed again afterwards."""
+    files, toml = _readme_package()
+    pkg = tmp_path / "mypackage"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    for name, code in files.items():
+        (pkg / name).write_text(code)
+    info = tmp_path / "mypackage-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: mypackage\nVersion: 0.1\n")
+    groups = tomllib.loads(toml)["project"]["entry-points"]
+    (info / "entry_points.txt").write_text("".join(
+        f"[{group}]\n" + "".join(f"{k} = {v}\n" for k, v in eps.items()) for group, eps in groups.items()))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    algorithms.reload()
+    problems.reload()
+    yield groups
+    monkeypatch.undo()
+    for name in [m for m in sys.modules if m == "mypackage" or m.startswith("mypackage.")]:
+        del sys.modules[name]
+    algorithms.reload()
+    problems.reload()
+
+
+def test_the_readme_plugin_package_passes_the_kit(readme_package):
+    assert "mypackage" in algorithms.source("corner")
+    testing.check_algorithm("corner")
+    testing.check_algorithm("corner(corner=0.25)>bfgs")
+    testing.check_problem("mine:plane(n=3)")
+    res = optframe.minimize("mine:plane(n=3)", method="corner(corner=0.0)", max_evals=5)
+    assert res.fun == 0.0 and res.success and res.method == "corner(corner=0.0)"
+    assert res.stop_reason == "corner_tried" and res.message.startswith("the corner was evaluated")
