@@ -77,7 +77,8 @@ class LevenbergMarquardt(Algorithm[LMParams]):
         periodic = self._periodic(evaluator)
         model = _Residuals(evaluator) if evaluator.problem.has_residuals else _QuasiNewton(evaluator)
         x = start_point(evaluator, start)
-        f, G, H = model.at(x)
+        f, G, H0 = model.at(x)
+        H = np.eye(x.size) if H0 is None else H0  # (both models give one at the start)
         mu = p.mu0 * max(float(np.max(np.diag(H))), 1e-300)
         it = 0
         while cap is None or it < cap:
@@ -121,7 +122,8 @@ class LevenbergMarquardt(Algorithm[LMParams]):
     def _free(ev: Evaluator, x: np.ndarray, g: np.ndarray, periodic: np.ndarray | None) -> np.ndarray:
         """Variables not held at a bound: at a bound with the descent direction -g pointing out
         of the box a variable is fixed for this step (so the projected step stays a descent
-        step of the others, instead of stalling against the bound)."""
+        step of the others, instead of stalling against the bound).
+        """
         held = ((x <= ev.lower) & (g > 0)) | ((x >= ev.upper) & (g < 0))
         if periodic is not None:
             held &= ~periodic
@@ -155,13 +157,14 @@ class _Residuals:
         return float(r @ r), 2.0 * (J.T @ r), 2.0 * (J.T @ J)
 
     @staticmethod
-    def updated(H: np.ndarray, s: np.ndarray, y: np.ndarray, H_new: np.ndarray) -> np.ndarray:
-        return H_new
+    def updated(H: np.ndarray, s: np.ndarray, y: np.ndarray, H_new: np.ndarray | None) -> np.ndarray:
+        return H if H_new is None else H_new
 
 
 class _QuasiNewton:
     """Fallback without residuals: f and its gradient from the evaluator, the Hessian by BFGS
-    updates (Levenberg's damped Newton step with a quasi-Newton model)."""
+    updates (Levenberg's damped Newton step with a quasi-Newton model).
+    """
 
     def __init__(self, ev: Evaluator):
         self.ev = ev

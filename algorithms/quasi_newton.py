@@ -288,7 +288,8 @@ def max_feasible_step(x: np.ndarray, d: np.ndarray, lower: np.ndarray, upper: np
 # --------------------------------------------------------------------- the loop
 def free_variables(x: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
     """Variables not held at a bound: at a lower bound with ``g > 0`` or at an upper bound with
-    ``g < 0`` the gradient points out of the box, and such a variable stays fixed this step."""
+    ``g < 0`` the gradient points out of the box, and such a variable stays fixed this step.
+    """
     return ~(((x <= lower) & (g > 0.0)) | ((x >= upper) & (g < 0.0)))
 
 
@@ -407,7 +408,8 @@ def feasible_direction(H: np.ndarray, g: np.ndarray, x: np.ndarray, lower: np.nd
     """:func:`direction` on the free variables, also fixing any free variable at a bound that
     ``d`` would push out of the box (so the feasible step is positive). ``-H_FF g_F`` stays a
     descent direction for every free set because a principal block of a positive definite
-    ``H`` is positive definite."""
+    ``H`` is positive definite.
+    """
     free = free.copy()
     while True:
         d = direction(H, g, free)
@@ -493,7 +495,8 @@ LP = TypeVar("LP", bound=LineSearchParams)
 
 class LineSearchMethod(Algorithm[LP]):
     """The standard quasi-Newton method with a Wolfe line search in a box; a subclass (DFP,
-    BFGS) sets ``name``, its parameters class and ``update``, its :class:`InverseHessianUpdate`."""
+    BFGS) sets ``name``, its parameters class and ``update``, its :class:`InverseHessianUpdate`.
+    """
 
     update: ClassVar[InverseHessianUpdate]
     role = "local"

@@ -32,7 +32,7 @@ class RandomSearch(Algorithm[RandomSearchParams]):
         lower, upper = evaluator.lower, evaluator.upper
         cap = stopping.iteration_cap(self.params.max_iter)
         require_stop_rule(evaluator, self.name, cap)  # (finite bounds: checked by the chain)
-        if not start.empty and start.values is None:
+        if start.points is not None and len(start.points) and start.values is None:
             evaluator.batch(start.points)
         it = 0
         while cap is None or it < cap:

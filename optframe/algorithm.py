@@ -1,5 +1,6 @@
 """The algorithm contract: a parameters dataclass and one ``run`` method on an evaluator,
-plus the services every plugin shares (:func:`start_point`, :func:`require_stop_rule`)."""
+plus the services every plugin shares (:func:`start_point`, :func:`require_stop_rule`).
+"""
 
 from __future__ import annotations
 
@@ -58,28 +59,31 @@ class Start:
 
     @property
     def empty(self) -> bool:
+        """Whether there is no start point."""
         return self.points is None or len(self.points) == 0
 
     def best(self) -> np.ndarray | None:
         """The best known start point (the first one when values are unknown)."""
-        if self.empty:
+        points = self.points
+        if points is None or len(points) == 0:
             return None
         if self.values is None:
-            return self.points[0].copy()
-        return self.points[int(np.argmin(self.values))].copy()
+            return np.array(points[0])
+        return np.array(points[int(np.argmin(self.values))])
 
     def ranked(self) -> Start:
         """The same points, best first (order kept when values are unknown)."""
-        if self.empty or self.values is None:
+        if self.points is None or len(self.points) == 0 or self.values is None:
             return self
         order = np.argsort(self.values, kind="stable")
         return Start(self.points[order], self.values[order])
 
     def population(self, m: int, rng: np.random.Generator, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
         """``m`` points: the start points (best first, at most ``m``) topped up uniformly in the box."""
-        fill_count = m if self.empty else m - min(m, len(self.points))
-        fill = lower + rng.random((fill_count, lower.size)) * (upper - lower)
-        return fill if self.empty else np.concatenate([self.ranked().points[:m], fill])
+        ranked = self.ranked().points
+        known = np.empty((0, lower.size)) if ranked is None else ranked[:m]
+        fill = lower + rng.random((m - len(known), lower.size)) * (upper - lower)
+        return fill if len(known) == 0 else np.concatenate([known, fill])
 
 
 @dataclass
@@ -147,7 +151,8 @@ class Algorithm(Generic[P], metaclass=_AlgorithmMeta):
         legacy = cls.__dict__.get("Params")
         if isinstance(legacy, type) and issubclass(legacy, Params):
             warnings.warn(f"{cls.__module__}.{cls.__qualname__}: the class variable 'Params' is deprecated; "
-                          f"subclass Algorithm[{legacy.__name__}] (or set params_type)", DeprecationWarning, stacklevel=3)
+                          f"subclass Algorithm[{legacy.__name__}] (or set params_type)", DeprecationWarning,
+                          stacklevel=3)
             if "params_type" not in cls.__dict__:
                 cls.params_type = legacy
         elif "params_type" not in cls.__dict__:
@@ -209,7 +214,8 @@ def _generic_params(cls: type) -> type[Params] | None:
 
 def _default_name(cls: type[Algorithm[Any]]) -> str:
     """The registered name of ``cls`` (its declared ``name`` when it is one of them), else the
-    declared ``name``, else the class name."""
+    declared ``name``, else the class name.
+    """
     from .registry import algorithms
 
     names = algorithms.names_of(cls)
@@ -234,7 +240,8 @@ def start_point(evaluator: Evaluator, start: Start, rng: np.random.Generator | N
     lower, upper = evaluator.lower, evaluator.upper
     if rng is not None:
         require_finite(lower, upper, "a uniform start point (started without a start point)")
-        return lower + rng.random(evaluator.n) * (upper - lower)
+        drawn: np.ndarray = lower + rng.random(evaluator.n) * (upper - lower)
+        return drawn
     finite = np.isfinite(lower) & np.isfinite(upper)
     centre = np.where(finite, 0.5 * (np.where(finite, lower, 0.0) + np.where(finite, upper, 0.0)), 0.0)
     return project(centre, lower, upper)
@@ -242,6 +249,7 @@ def start_point(evaluator: Evaluator, start: Start, rng: np.random.Generator | N
 
 def require_stop_rule(evaluator: Evaluator, who: str, cap: float | None = None) -> None:
     """Refuse a run that nothing would end: no iteration ``cap`` of the stage's own, no budget,
-    no time limit. Call it at the start of ``run`` when the stage's cap may be ``None``."""
+    no time limit. Call it at the start of ``run`` when the stage's cap may be ``None``.
+    """
     if cap is None and math.isinf(evaluator.remaining) and evaluator.max_time is None:
         raise ParameterError(f"{who} never stops by itself: give max_evals, max_time or an iteration cap (max_iter)")

@@ -1,5 +1,6 @@
 """Box bounds: validation, conversion from the usual user formats, and the one shared
-bound-handling policy (projection) that every algorithm uses."""
+bound-handling policy (projection) that every algorithm uses.
+"""
 
 from __future__ import annotations
 
@@ -10,7 +11,8 @@ import numpy as np
 from .errors import BoundsError
 
 
-def check_bounds(lower: Any, upper: Any, n: int | None = None, *, name: str = "problem") -> tuple[np.ndarray, np.ndarray]:
+def check_bounds(lower: Any, upper: Any, n: int | None = None, *,
+                 name: str = "problem") -> tuple[np.ndarray, np.ndarray]:
     """Return ``(lower, upper)`` as read-only float arrays of shape ``(n,)``.
 
     Infinite bounds are allowed (an algorithm that needs finite ones says so); NaN bounds,
@@ -46,12 +48,14 @@ def _broadcast(b: np.ndarray, n: int, which: str, name: str) -> np.ndarray:
         return np.full(n, float(b))
     if b.shape != (n,):
         raise BoundsError(f"{name}: {which} bounds have shape {b.shape}, expected ({n},)")
-    return b.copy()
+    out: np.ndarray = b.copy()
+    return out
 
 
 def parse_bounds(bounds: Any, *, name: str = "problem") -> tuple[np.ndarray, np.ndarray]:
     """Accept bounds as scipy does: a sequence of ``(min, max)`` pairs, one per variable
-    (``None`` meaning unbounded), or an object with ``lb`` and ``ub`` (``scipy.optimize.Bounds``)."""
+    (``None`` meaning unbounded), or an object with ``lb`` and ``ub`` (``scipy.optimize.Bounds``).
+    """
     if bounds is None:
         raise BoundsError(f"{name}: bounds are required for a plain callable; pass [(lo, hi), ...]")
     if hasattr(bounds, "lb") and hasattr(bounds, "ub"):
@@ -87,4 +91,5 @@ def project(x: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
     """
     # np.minimum(np.maximum(...)) gives np.clip's values (NaN stays NaN) at about half the
     # per-call cost on small arrays, which matters in population loops.
-    return np.minimum(np.maximum(x, lower), upper)
+    out: np.ndarray = np.minimum(np.maximum(x, lower), upper)
+    return out

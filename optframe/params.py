@@ -21,7 +21,8 @@ from .errors import ParameterError, suggest
 def param(default: Any, doc: str, *, low: float | None = None, high: float | None = None,
           low_open: bool = False, high_open: bool = False) -> Any:
     """A parameter field: its default, a one-line doc (with the paper's symbol where there is one)
-    and an optional range ``[low, high]`` (open at an end when ``low_open``/``high_open``)."""
+    and an optional range ``[low, high]`` (open at an end when ``low_open``/``high_open``).
+    """
     meta = {"doc": doc, "low": low, "high": high, "low_open": low_open, "high_open": high_open}
     return dataclasses.field(default=default, metadata=meta)
 
@@ -76,7 +77,8 @@ def _type_name(tp: Any) -> str:
 
 def _coerce(value: Any, tp: Any, who: str) -> Any:
     """Check ``value`` against a simple annotation (int, float, bool, str, Literal, Optional,
-    and tuples of these: ``tuple[float, ...]`` or ``tuple[float, float]``)."""
+    and tuples of these: ``tuple[float, ...]`` or ``tuple[float, float]``).
+    """
     origin = get_origin(tp)
     if origin is tuple:
         return _coerce_tuple(value, tp, who)
@@ -129,10 +131,10 @@ def _coerce_tuple(value: Any, tp: Any, who: str) -> tuple[Any, ...]:
         kinds = list(args)
     else:
         raise ParameterError(f"{who} must be {_type_name(tp)} ({len(args)} items); got {value!r} ({len(items)} items)")
-    return tuple(_coerce(item, kind, f"{who}[{i}]") for i, (item, kind) in enumerate(zip(items, kinds)))
+    return tuple(_coerce(item, kind, f"{who}[{i}]") for i, (item, kind) in enumerate(zip(items, kinds, strict=True)))
 
 
-def _check_range(value: Any, f: dataclasses.Field, who: str) -> None:
+def _check_range(value: Any, f: dataclasses.Field[Any], who: str) -> None:
     if isinstance(value, tuple):  # a sequence parameter: the range holds for every item
         for i, item in enumerate(value):
             _check_range(item, f, f"{who}[{i}]")

@@ -20,9 +20,12 @@ import inspect
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from importlib.metadata import EntryPoint, entry_points
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .errors import ParameterError, RegistryError, UnknownNameError, suggest
+
+if TYPE_CHECKING:
+    from .problem import Problem
 
 ALGORITHM_GROUP = "optframe.algorithms"
 RUNTIME = "python"  # the source of plugins registered at run time
@@ -121,7 +124,8 @@ class Registry:
 
     def reload(self) -> None:
         """Read the entry points again (e.g. after installing a plugin package); plugins
-        registered at run time with :meth:`add` are kept."""
+        registered at run time with :meth:`add` are kept.
+        """
         runtime = [e for e in self._entries.values() if e.source == RUNTIME]
         self._entries.clear()
         self._broken.clear()
@@ -210,7 +214,7 @@ def register_problem(name: str, factory: Callable[..., Any]) -> None:
     problems.add(name, factory)
 
 
-def make_problem(spec: str) -> Any:
+def make_problem(spec: str) -> Problem:
     """Build a problem from ``"name"`` or ``"name(key=value, ...)"``, e.g. ``hedar:michalewicz(n=5)``."""
     from .problem import Problem
     from .spec import parse_stage
@@ -236,7 +240,8 @@ def factory_parameters(factory: Callable[..., Any]) -> list[dict[str, Any]]:
 
 def _bind(factory: Callable[..., Any], kwargs: dict[str, Any], who: str) -> tuple[tuple[Any, ...], dict[str, Any]]:
     """Bind ``kwargs`` to the factory's signature before calling it: an unknown name (with the
-    closest match) or a missing argument is the caller's error, raised as one line here."""
+    closest match) or a missing argument is the caller's error, raised as one line here.
+    """
     try:
         sig = inspect.signature(factory)
     except (TypeError, ValueError):  # no signature to check: the call itself will tell

@@ -62,7 +62,7 @@ def declare_stop_reason(name: str, category: str, doc: str, *, source: str = "py
             raise RegistryError(f"stop reason {name!r} is already declared as {known.category!r} by {known.source}; "
                                 f"{source} declares it {category!r}")
         return
-    _REASONS[name] = StopReason(category, doc, source)  # type: ignore[arg-type]
+    _REASONS[name] = StopReason(category, doc, source)
 
 
 def stop_reason(name: str) -> StopReason:

@@ -115,7 +115,8 @@ def _check(ok: bool, message: str) -> None:
 # --------------------------------------------------------------------- algorithm checks
 def check_bounds_and_budget(method: Method, *, budget: int = BUDGET) -> None:
     """Every point inside the bounds, the budget kept, ``nfev``/``njev`` equal to the true
-    counts, with an analytic gradient and with the evaluator's finite differences."""
+    counts, with an analytic gradient and with the evaluator's finite differences.
+    """
     for with_gradient in (True, False):
         result, sphere = _run(method, seed=1, with_gradient=with_gradient, budget=budget)
         who = f"{result.method} ({'analytic' if with_gradient else 'finite-difference'} gradient)"
@@ -172,7 +173,8 @@ def check_starts(method: Method) -> None:
 
 def check_result_fields(method: Method) -> None:
     """A declared stop reason, a message, a decreasing trace ending at ``fun``, and ``success``
-    that agrees with the known optimum (``|fun - f_star| <= 1e-6``)."""
+    that agrees with the known optimum (``|fun - f_star| <= 1e-6``).
+    """
     result, _ = _run(method, seed=7)
     who = result.method
     _check(result.stop_reason in STOP_REASONS, f"{who}: undeclared stop reason {result.stop_reason!r}")
@@ -218,9 +220,10 @@ def _sample(problem: Problem, k: int, seed: int, margin: float) -> np.ndarray:
     return np.random.default_rng(seed).uniform(lo + margin, hi - margin, size=(k, problem.n))
 
 
-def _differences(fun: Callable[[np.ndarray], np.ndarray], X: np.ndarray, h: float) -> np.ndarray:
+def _differences(fun: Callable[[np.ndarray], Any], X: np.ndarray, h: float) -> np.ndarray:
     """Fourth-order central differences of ``fun`` (batch -> (k, ...)) at every row of ``X``:
-    ``(f(x-2h) - 8f(x-h) + 8f(x+h) - f(x+2h)) / 12h``, error ``O(h^4)``; shape ``(k, ..., n)``."""
+    ``(f(x-2h) - 8f(x-h) + 8f(x+h) - f(x+2h)) / 12h``, error ``O(h^4)``; shape ``(k, ..., n)``.
+    """
     k, n = X.shape
     E = h * np.eye(n)
     P = np.stack([X[:, None, :] + s * E for s in (2.0, 1.0, -1.0, -2.0)], axis=1)  # (k, 4, n, n)
@@ -255,7 +258,8 @@ def check_gradient(problem: Problem | str, *, points: np.ndarray | None = None, 
 
 def check_optimum(problem: Problem | str, *, rtol: float = 1e-10) -> None:
     """``f(x_star) = f_star`` (absolutely or relatively within ``rtol``) with ``x_star`` inside
-    the bounds (skipped when the problem declares no optimum)."""
+    the bounds (skipped when the problem declares no optimum).
+    """
     p = _problem(problem)
     if p.f_star is None or p.x_star is None:
         return

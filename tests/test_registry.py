@@ -253,7 +253,8 @@ def test_unknown_problem_suggests():
 
 
 def test_alias_expands_and_refuses_parameters():
-    optframe.register_algorithm("test-two", optframe.Alias("random_search(max_iter=1)>random_search(batch=7)", "two stages"))
+    alias = optframe.Alias("random_search(max_iter=1)>random_search(batch=7)", "two stages")
+    optframe.register_algorithm("test-two", alias)
     try:
         chain = optframe.make_algorithm("test-two")
         assert chain.spec == "random_search(max_iter=1)>random_search(batch=7)"
