@@ -6,7 +6,7 @@ problems are plugins in ``optframe.algorithms`` and ``optframe.problems``, regis
 entry points.
 """
 
-from .algorithm import Algorithm, Outcome, Start
+from .algorithm import Algorithm, Outcome, Start, require_stop_rule, start_point
 from .chain import Chain, as_chain
 from .errors import (
     BoundsError,
@@ -23,7 +23,7 @@ from .minimize import minimize
 from .params import Params, param
 from .problem import FunctionProblem, Problem, as_problem
 from .registry import Alias, make_problem, register_algorithm, register_problem
-from .result import Result, Stopping
+from .result import Result, Stopping, StopReason, declare_stop_reason
 from .seeding import make_rng, seed_sequence
 
 __version__ = "0.1.0"
@@ -31,9 +31,9 @@ __version__ = "0.1.0"
 __all__ = [
     "Algorithm", "Alias", "BoundsError", "Chain", "Evaluator", "FunctionProblem", "IterationInfo",
     "ObjectiveError", "Outcome", "OutOfBoundsError", "ParameterError", "Params", "Problem",
-    "RegistryError", "Result", "ShapeError", "SpecError", "Start", "Stopping", "UnknownNameError",
-    "as_chain", "as_problem", "make_problem", "make_rng", "minimize", "param", "register_algorithm",
-    "register_problem", "seed_sequence",
+    "RegistryError", "Result", "ShapeError", "SpecError", "Start", "StopReason", "Stopping", "UnknownNameError",
+    "as_chain", "as_problem", "declare_stop_reason", "make_problem", "make_rng", "minimize", "param",
+    "register_algorithm", "register_problem", "require_stop_rule", "seed_sequence", "start_point",
 ]
 
 

@@ -42,10 +42,12 @@ def test_algorithm_conforms(name, check):
 #: Hedar problems at their default dimension, plus a few at other dimensions.
 HEDAR_CASES = [f"hedar:{hid}" for hid in sorted(HEDAR)] + [
     "hedar:rosenbrock(n=3)", "hedar:michalewicz(n=5)", "hedar:trid(n=6)", "hedar:zakharov(n=7)"]
+#: Inverse kinematics (residuals and their Jacobian too).
+IK_CASES = [n for n in problems.names() if n.startswith("ik:")] + ["ik:puma560(position_only=True)"]
 
 
-@pytest.mark.parametrize("spec", HEDAR_CASES)
-def test_hedar_problem_conforms(spec):
+@pytest.mark.parametrize("spec", HEDAR_CASES + IK_CASES)
+def test_problem_conforms(spec):
     testing.check_problem(spec)
 
 
