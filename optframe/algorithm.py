@@ -10,9 +10,10 @@ import math
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, ClassVar, Generic, TypeVar, get_args
+from typing import Any, ClassVar, Generic, get_args
 
 import numpy as np
+from typing_extensions import TypeVar
 
 from .bounds import project, require_finite
 from .errors import OutOfBoundsError, ParameterError, ShapeError, format_point
@@ -103,8 +104,8 @@ class Outcome:
         stop_reason(self.stop_reason)  # raises, listing the declared reasons
 
 
-#: The parameters dataclass of an algorithm (``Algorithm[P]``).
-P = TypeVar("P", bound=Params)
+#: The parameters dataclass of an algorithm (``Algorithm[P]``; a bare ``Algorithm`` is ``Algorithm[Params]``).
+P = TypeVar("P", bound=Params, default=Params)
 
 
 class _AlgorithmMeta(abc.ABCMeta):
