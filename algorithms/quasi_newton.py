@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import abc
 import math
+import warnings
 from dataclasses import dataclass
 from typing import ClassVar, NamedTuple, TypeVar
 
@@ -426,6 +427,13 @@ def _finite(a: np.ndarray) -> bool:
 
 def _skips(skipped: int) -> str:
     return f" ({skipped} updates skipped by the curvature safeguard)" if skipped else ""
+
+
+def require_cap(name: str, cap: int | None, ev: Evaluator) -> None:
+    """Deprecated: use :func:`optframe.algorithm.require_stop_rule` ``(evaluator, name, cap)``."""
+    warnings.warn("quasi_newton.require_cap is deprecated: use optframe.algorithm.require_stop_rule",
+                  DeprecationWarning, stacklevel=2)
+    require_stop_rule(ev, name, cap)
 
 
 # --------------------------------------------------------------------- DFP and BFGS

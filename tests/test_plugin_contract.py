@@ -167,3 +167,34 @@ def test_python_dash_m_optframe():
                           "--max-evals", "200", "--json"], capture_output=True, text=True, check=True).stdout
     assert '"nfev": 200' in out
     assert subprocess.run([sys.executable, "-m", "optframe"], capture_output=True).returncode == 2  # help
+
+
+def test_a_plugin_written_the_old_way_still_works():
+    """What plugins on other branches look like: ``Params =``, quasi_newton.require_cap and
+    peers._common.start_point (argument order of old); each warns, and each still works."""
+    from optframe.algorithms.peers import _common
+    from optframe.algorithms.quasi_newton import require_cap
+
+    @dataclass(frozen=True)
+    class OldParams(Params):
+        max_iter: int | None = param(None, "cap", low=1)
+
+    with pytest.warns(DeprecationWarning, match="'Params' is deprecated"):
+        class OldLocal(Algorithm):
+            name = "test-old-local"
+            Params = OldParams
+            role = "local"
+
+            def run(self, evaluator, start, rng, stopping):
+                require_cap(self.name, self.params.max_iter, evaluator)
+                x = _common.start_point(start, evaluator, self.name)
+                evaluator(x)
+                return Outcome("converged")
+
+    problem = optframe.FunctionProblem(lambda x: float(x @ x), [(-1, 3)] * 2)
+    with pytest.warns(DeprecationWarning, match="start_point is deprecated"):
+        res = optframe.minimize(problem, method=OldLocal(), max_evals=10)
+    np.testing.assert_array_equal(res.x, [1.0, 1.0])
+    with pytest.warns(DeprecationWarning, match="require_cap is deprecated"), \
+            pytest.raises(ParameterError, match="never stops"):
+        optframe.minimize(problem, method=OldLocal(), max_evals=None)

@@ -6,10 +6,23 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
+from optframe.algorithm import Start, require_stop_rule
+from optframe.algorithm import start_point as _start_point
 from optframe.bounds import project
 from optframe.evaluator import Evaluator
+
+__all__ = ["Projected", "require_stop_rule", "start_point"]
+
+
+def start_point(start: Start, ev: Evaluator, who: str, rng: np.random.Generator | None = None) -> np.ndarray:
+    """Deprecated: use :func:`optframe.algorithm.start_point` ``(evaluator, start, rng)``."""
+    warnings.warn("peers._common.start_point is deprecated: use optframe.algorithm.start_point(evaluator, start, rng)",
+                  DeprecationWarning, stacklevel=2)
+    return _start_point(ev, start, rng)
 
 
 class Projected:
