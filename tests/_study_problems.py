@@ -71,11 +71,10 @@ class FailParams(optframe.Params):
     after: int = optframe.param(10, "evaluations before raising", low=0)
 
 
-class Fail(optframe.Algorithm):
+class Fail(optframe.Algorithm[FailParams]):
     """Evaluates a few points, then raises (a buggy plugin)."""
 
     name = "studytest_fail"
-    Params = FailParams
 
     def run(self, evaluator, start, rng, stopping):
         if self.params.after:

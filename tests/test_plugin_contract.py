@@ -192,8 +192,10 @@ def test_a_plugin_written_the_old_way_still_works():
                 return Outcome("converged")
 
     problem = optframe.FunctionProblem(lambda x: float(x @ x), [(-1, 3)] * 2)
-    with pytest.warns(DeprecationWarning, match="start_point is deprecated"):
+    with pytest.warns(DeprecationWarning) as record:
         res = optframe.minimize(problem, method=OldLocal(), max_evals=10)
+    messages = " ".join(str(w.message) for w in record)
+    assert "require_cap is deprecated" in messages and "start_point is deprecated" in messages
     np.testing.assert_array_equal(res.x, [1.0, 1.0])
     with pytest.warns(DeprecationWarning, match="require_cap is deprecated"), \
             pytest.raises(ParameterError, match="never stops"):
