@@ -57,9 +57,10 @@ class Registry:
     and :meth:`broken` lists them (``optframe list`` shows them).
     """
 
-    def __init__(self, group: str, kind: str):
+    def __init__(self, group: str, kind: str, check: Callable[[Any], str | None] | None = None):
         self.group = group
         self.kind = kind
+        self.check = check  # obj -> why it is not a plugin of this kind (None: it is one)
         self._entries: dict[str, Entry] = {}  # loaded plugins (and ones added at run time)
         self._broken: dict[str, str] = {}  # name -> why it cannot be used
         self._index: dict[str, list[EntryPoint]] | None = None  # entry point name -> its entry points
@@ -116,6 +117,9 @@ class Registry:
         if name in self._eps() or name in self._broken:
             raise RegistryError(f"duplicate {self.kind} name {name!r}: claimed by an installed plugin "
                                 f"({self._claimant(name)}) and again by {source}")
+        problem = self.check(obj) if self.check is not None else None
+        if problem is not None:
+            raise RegistryError(f"cannot register {self.kind} {name!r}: {problem}")
         self._add(name, obj, source)
 
     def remove(self, name: str) -> None:
@@ -179,7 +183,11 @@ class Registry:
                 self._broken[name] = (f"duplicate {self.kind} name {name!r}: registered by "
                                       f"{self._entries.pop(name).source} and again by {_source(ep)}")
             elif name not in self._broken:
-                self._add(name, member, _source(ep))
+                problem = self.check(member) if self.check is not None else None
+                if problem is None:
+                    self._add(name, member, _source(ep))
+                else:
+                    self._broken[name] = f"{self.kind} plugin {name!r} from {_source(ep)}: {problem}"
 
     def _add(self, name: str, obj: Any, source: str) -> None:
         if name in self._entries:
@@ -200,8 +208,20 @@ def _source(ep: EntryPoint) -> str:
     return f"{dist.name if dist else '?'} ({ep.value})"
 
 
-algorithms = Registry(ALGORITHM_GROUP, "algorithm")
-problems = Registry(PROBLEM_GROUP, "problem")
+def _not_an_algorithm(obj: Any) -> str | None:
+    from .algorithm import Algorithm
+
+    if isinstance(obj, Alias) or (isinstance(obj, type) and issubclass(obj, Algorithm)):
+        return None
+    return f"{obj!r} is not an Algorithm subclass or an Alias"
+
+
+def _not_a_factory(obj: Any) -> str | None:
+    return None if callable(obj) else f"{obj!r} is not a problem factory (a Problem subclass or a function)"
+
+
+algorithms = Registry(ALGORITHM_GROUP, "algorithm", _not_an_algorithm)
+problems = Registry(PROBLEM_GROUP, "problem", _not_a_factory)
 
 
 def register_algorithm(name: str, cls: Any) -> None:

@@ -242,9 +242,23 @@ def test_a_missing_factory_argument_is_the_caller_error():
         problems.remove("test-needs-k")
 
 
-def test_runtime_registration_refuses_duplicates():
+def test_runtime_registration_refuses_duplicates_and_non_plugins():
     with pytest.raises(RegistryError, match="duplicate"):
         optframe.register_algorithm("random_search", object)
+    with pytest.raises(RegistryError, match="cannot register algorithm 'test-obj': .* is not an Algorithm subclass"):
+        optframe.register_algorithm("test-obj", object())
+    with pytest.raises(RegistryError, match="cannot register problem 'test-num': 3 is not a problem factory"):
+        optframe.register_problem("test-num", 3)
+
+
+def test_an_entry_point_that_is_not_a_plugin_is_broken(plugin_path):
+    _fake_distribution(plugin_path, "wrong", """
+        [optframe.algorithms]
+        notalgo = wrong:plane_factory
+    """)
+    algorithms.reload()
+    with pytest.raises(RegistryError, match="algorithm plugin 'notalgo' from wrong .* is not an Algorithm subclass"):
+        algorithms.get("notalgo")
 
 
 def test_unknown_problem_suggests():
