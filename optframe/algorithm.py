@@ -105,7 +105,7 @@ class Outcome:
 
 
 #: The parameters dataclass of an algorithm (``Algorithm[P]``; a bare ``Algorithm`` is ``Algorithm[Params]``).
-P = TypeVar("P", bound=Params, default=Params)
+P = TypeVar("P", bound=Params, covariant=True, default=Params)
 
 
 class _AlgorithmMeta(abc.ABCMeta):

@@ -16,7 +16,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from optframe.algorithm import Start, start_point
+from optframe.algorithm import Algorithm, Start, start_point
 from optframe.errors import ParameterError
 from optframe.params import Params, param
 from optframe.result import Stopping
@@ -296,7 +296,7 @@ class Basinhopping(ScipyAlgorithm[BasinhoppingParams]):
         return "stalled"
 
 
-GLOBAL = {
+GLOBAL: dict[str, type[Algorithm]] = {
     "de": DifferentialEvolution,
     "dual_annealing": DualAnnealing,
     "shgo": Shgo,

@@ -16,7 +16,7 @@ from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 
-from optframe.algorithm import Start, start_point
+from optframe.algorithm import Algorithm, Start, start_point
 from optframe.params import Params, param
 from optframe.result import Stopping
 
@@ -208,7 +208,7 @@ class TrustConstr(ScipyLocal[TrustConstrParams]):
         return {0: "max_iter", 1: "gtol", 2: "xtol", 3: "callback"}.get(int(res.status), "stalled")
 
 
-LOCAL = {
+LOCAL: dict[str, type[Algorithm]] = {
     "lbfgsb": Lbfgsb,
     "slsqp": Slsqp,
     "powell": Powell,
