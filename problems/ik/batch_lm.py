@@ -9,7 +9,7 @@ joint limit) or runs ``max_iter`` iterations is replaced by a fresh uniform star
 ``max_starts`` starts have been spent.
 
 This is the specialised hot path (numpy's per-call cost, not arithmetic, sets its speed):
-kinematics are computed inline from the arm's DH basis into preallocated arrays, the pose
+kinematics are computed inline from the arm's link-matrix basis into preallocated arrays, the pose
 errors of all starts come out of one matrix product, and the weighted Jacobian out of
 another. The general, evaluator-based path is the ``lm`` algorithm on an
 :class:`~optframe.problems.ik.objective.IKProblem`.
@@ -139,7 +139,9 @@ class BatchLM:
         parts = [arm._Mc, arm._Ms, arm._M1] + ([arm._Md] if self._prismatic else [])
         self._basis = np.concatenate(parts, axis=1).reshape(n, len(parts), 16)
         self._Ecross = _cross_map(self._sw)
-        self._tool_map = np.kron(np.eye(4), arm.tool) if arm._has_tool else None
+        self._tool_map = np.kron(np.eye(4), arm._end_T) if arm._has_end else None
+        self._z_axes = arm._z_axes
+        self._u = arm._axes[:, None, :, None]  # (n, 1, 3, 1): joint axes in their frames
         self._diag = slice(None, None, n + 1)
         self._buffers: dict[int, tuple[np.ndarray, ...]] = {}
         self._resize(self.batch)
@@ -149,14 +151,16 @@ class BatchLM:
         if k not in self._buffers:
             arm, n = self.arm, self.n
             F = np.empty((n + 1, k, 4, 4))
-            F[0] = arm.base  # frame 0 never changes
-            # Axis frames as views: frames 0..n-1 (standard DH) or 1..n (modified DH).
-            Fa = F[:-1] if arm.convention == "standard" else F[1:]
+            F[0] = arm._W0  # frame 0 never changes
+            # Axis frames as views: W_0..W_{n-1} (motion first, standard DH) or W_1..W_n.
+            Fa = F[:-1] if arm.motion_first else F[1:]
             C = np.ones((n, k, self._basis.shape[1]))  # [cos, sin, 1, (dist)]: column 2 stays 1
-            self._buffers[k] = (F, Fa[:, :, :3, 2, None], Fa[:, :, :3, 3], F[-1].reshape(k, 16), C,
-                                np.empty((n, k, 16)), np.ones((n, k, 4)))  # the last: [p - p_i, 1]
+            # The axes: the frames' z columns (views) when every u_i is z, else R_a u_i (a buffer).
+            Z = Fa[:, :, :3, 2, None] if self._z_axes else np.empty((n, k, 3, 1))
+            self._buffers[k] = (F, Z, Fa[:, :, :3, 3], F[-1].reshape(k, 16), C,
+                                np.empty((n, k, 16)), np.ones((n, k, 4)), Fa[:, :, :3, :3])  # [p - p_i, 1]
         self._k = k
-        self._F, self._Z, self._O, self._Fn, self._C, self._A, self._rt = self._buffers[k]
+        self._F, self._Z, self._O, self._Fn, self._C, self._A, self._rt, self._Ra = self._buffers[k]
 
     def _frames(self, Q: np.ndarray) -> None:
         """FK: the joint frames at ``Q`` into the preallocated ``self._F (n + 1, k, 4, 4)``, of
@@ -176,6 +180,8 @@ class BatchLM:
         F = self._F
         for i in range(n):  # the chain product: a loop over the joints only
             np.matmul(F[i], A[i], out=F[i + 1])
+        if not self._z_axes:
+            np.matmul(self._Ra, self._u, out=self._Z)
 
     # ----------------------------------------------------------------- one evaluation
     def _evaluate(self, Q: np.ndarray, G: np.ndarray, Pd: np.ndarray

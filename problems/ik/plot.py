@@ -49,8 +49,5 @@ def plot_solutions(arm: Arm, result: Any, path: str, *, max_panels: int = 16) ->
 
 
 def _reach(arm: Arm) -> float:
-    """A bound on the distance from the base to the tool (sum of link lengths and offsets)."""
-    total = sum(abs(j.a) + abs(j.d) for j in arm.joints)
-    total += float(np.linalg.norm(arm.tool[:3, 3])) + float(np.linalg.norm(arm.base[:3, 3]))
-    total += sum(max(abs(j.lower), abs(j.upper)) for j in arm.joints if not j.revolute and math.isfinite(j.upper))
-    return max(total, 1e-3)
+    """A bound on the distance from the base to the tool."""
+    return arm.reach()
