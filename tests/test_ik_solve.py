@@ -114,12 +114,18 @@ def test_three_r_printed_target_is_not_exactly_reachable():
     np.testing.assert_allclose(np.degrees(res.q), [60, 70, 80], atol=0.01)
 
 
-def test_redundant_arm_all_solutions_are_distinct_and_valid():
-    arm = get_robot("iiwa14")
+@pytest.mark.parametrize("name", ["iiwa14", "panda"])
+@pytest.mark.parametrize("method", ["auto", "lm"])
+def test_redundant_arm_all_solutions_is_refused(name, method):
+    """Issue 14 item 5: a 7-joint arm reaches a pose in a continuum (the old code printed 74, 61
+    or 76 "distinct solutions" depending on the seed): refused, naming the arm and its joints."""
+    arm = get_robot(name)
     q = arm.random_configurations(np.random.default_rng(3), 1)[0]
-    res = solve_ik(arm, make_target(joints=q, arm=arm), seed=0, all_solutions=True, restarts=48)
-    assert res.success and len(res.solutions) >= 2  # a self-motion manifold: many solutions
-    assert all(s.success for s in res.solutions)
+    with pytest.raises(ValueError, match=f"at most 6 joints: {name} has 7, so a reachable pose has a continuum"):
+        solve_ik(arm, make_target(joints=q, arm=arm), method=method, seed=0, all_solutions=True, restarts=48)
+    with pytest.raises(ValueError, match="continuum"):
+        IKSolver(arm).solve(make_target(joints=q, arm=arm), seed=0, all_solutions=True)
+    assert solve_ik(arm, make_target(joints=q, arm=arm), seed=0).success  # one solution: fine
 
 
 def test_solver_object_reuse_and_x0():

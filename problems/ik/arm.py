@@ -345,6 +345,12 @@ class Arm:
 
         return arm_from_urdf(urdf, base_link=base_link, tip_link=tip_link, **kw)
 
+    def to_urdf(self, name: str | None = None) -> str:
+        """This arm as a URDF description (see :func:`.urdf.arm_to_urdf`)."""
+        from .urdf import arm_to_urdf
+
+        return arm_to_urdf(self, name=name)
+
     # ----------------------------------------------------------------- construction
     def _build_basis(self) -> None:
         """Constant matrices with L_i(q) = c_i Mc_i + s_i Ms_i + dist_i Md_i + M1_i."""

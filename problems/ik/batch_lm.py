@@ -125,7 +125,8 @@ class BatchLM:
         self.lam0, self.lam_down, self.lam_up = lam0, lam_down, lam_up
         self.mu_floor, self.mu_max = mu_floor, mu_max
         self.lower, self.upper = arm.lower.copy(), arm.upper.copy()
-        self.periodic = arm.revolute & self.release
+        # Released revolute joints and unlimited ones (URDF continuous joints) wrap on [-pi, pi).
+        self.periodic = arm.revolute & (self.release | (np.isneginf(arm.lower) & np.isposinf(arm.upper)))
         self.lower[self.periodic], self.upper[self.periodic] = -math.pi, math.pi
         self._any_clip = bool((~self.periodic & (np.isfinite(self.lower) | np.isfinite(self.upper))).any())
         self._any_periodic = bool(self.periodic.any())

@@ -1,6 +1,7 @@
-"""``optframe ik``: solve a catalog robot's inverse kinematics from the command line.
+"""``optframe ik``: solve a catalog robot's (or a URDF chain's) inverse kinematics from the
+command line.
 
-    optframe ik ROBOT (--pose X Y Z [--rot R11 ... R33 | --quat W X Y Z | --position-only]
+    optframe ik (ROBOT | --urdf FILE [--base LINK] [--tip LINK]) (--pose X Y Z [--rot R11 ... R33 | --quat W X Y Z | --position-only]
                        | --from-joints T1 ... Tn [--position-only])
                 [--all] [--method SPEC] [--release-limits] [--seed N] [--plot FILE.png]
 
@@ -39,7 +40,10 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("robot", nargs="?", help="catalog name (see --list)")
+    p.add_argument("robot", nargs="?", help="catalog name (see --list), or none with --urdf")
+    p.add_argument("--urdf", metavar="FILE", help="solve for the chain of a URDF file instead of a catalog robot")
+    p.add_argument("--base", metavar="LINK", help="with --urdf: the chain's base link (default: the root link)")
+    p.add_argument("--tip", metavar="LINK", help="with --urdf: the chain's tip link (default: the only leaf)")
     p.add_argument("--list", action="store_true", help="list the robots of the catalog and exit")
     p.add_argument("--pose", type=float, nargs=3, metavar=("X", "Y", "Z"), help="target position (m); the target orientation is the identity unless --rot or --quat is given (or --position-only)")
     rot = p.add_mutually_exclusive_group()
@@ -69,9 +73,7 @@ def run(args: argparse.Namespace) -> int:
         for row in list_robots():
             print(f"{row['name']:10s} {row['dof']} dof {row['joints']:8s} {row['convention']:8s} {row['title']}")
         return 0
-    if not args.robot:
-        raise ValueError("give a ROBOT (see --list)")
-    arm = get_robot(args.robot)
+    arm = _arm(args)
     target = _target(args, arm)
     result = solve_ik(arm, target, method=args.method, seed=args.seed, tol_pos=args.tol_pos, tol_rot=args.tol_rot,
                       restarts=args.restarts, all_solutions=args.all, release_limits=args.release_limits,
@@ -84,6 +86,20 @@ def run(args: argparse.Namespace) -> int:
         if not args.json:
             print(f"plot written to {args.plot}")
     return 0 if result.success else 1
+
+
+def _arm(args: argparse.Namespace) -> Any:
+    if args.urdf is not None:
+        if args.robot:
+            raise ValueError(f"give a catalog ROBOT or --urdf FILE, not both (got {args.robot!r} and {args.urdf!r})")
+        from . import urdf_arm
+
+        return urdf_arm(args.urdf, base=args.base, tip=args.tip)
+    if args.base is not None or args.tip is not None:
+        raise ValueError("--base and --tip go with --urdf FILE")
+    if not args.robot:
+        raise ValueError("give a ROBOT (see --list) or --urdf FILE")
+    return get_robot(args.robot)
 
 
 def _target(args: argparse.Namespace, arm: Any) -> Any:

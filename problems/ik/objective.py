@@ -22,7 +22,8 @@ Joint limits
     the bounds ``[-pi, pi]`` and are marked :attr:`IKProblem.periodic` (every configuration
     has one representative there, the box stays finite for global stages such as EM, and a
     local stage may wrap those variables instead of clipping them); prismatic joints keep
-    their limits.
+    their limits. Revolute joints without limits (URDF ``continuous`` joints) are periodic the
+    same way.
 """
 
 from __future__ import annotations
@@ -113,10 +114,14 @@ class IKProblem(Problem):
         self.w_rot = float(w_rot)
         self.release_limits = bool(release_limits)
         self.position_only = bool(position_only)
-        self.tol_pos, self.tol_rot = float(tol_pos), float(tol_rot)
+        from .solve import check_tolerance  # solve imports this module
+
+        self.tol_pos = check_tolerance("tol_pos", tol_pos, "m")
+        self.tol_rot = math.inf if position_only else check_tolerance("tol_rot", tol_rot, "rad", upper=math.pi)
         lower, upper = arm.lower.copy(), arm.upper.copy()
         #: Variables with period 2 pi over their bounds (revolute joints with released limits).
-        self.periodic = arm.revolute & self.release_limits
+        # (and unlimited revolute joints, e.g. URDF continuous joints: one turn holds them all).
+        self.periodic = arm.revolute & (self.release_limits | (np.isneginf(arm.lower) & np.isposinf(arm.upper)))
         lower[self.periodic], upper[self.periodic] = -math.pi, math.pi
         super().__init__(lower, upper, name=name or f"ik:{arm.name}", f_star=0.0)
         self._Pd = self.target.T[:3, 3].copy()

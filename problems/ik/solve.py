@@ -140,9 +140,16 @@ class IKSolver:
         self.position_only = bool(position_only)
         if self.position_only:
             w_rot, tol_rot = 0.0, math.inf
-        self.tol_pos, self.tol_rot = float(tol_pos), float(tol_rot)
-        self.restarts = int(restarts)
-        self.all_batch = int(all_batch)
+        else:
+            tol_rot = check_tolerance("tol_rot", tol_rot, "rad", upper=math.pi)
+        self.tol_pos, self.tol_rot = check_tolerance("tol_pos", tol_pos, "m"), float(tol_rot)
+        self.restarts = check_count("restarts", restarts)
+        batch, max_iter = check_count("batch", batch, 4096), check_count("max_iter", max_iter, 10**6)
+        self.all_batch = check_count("all_batch", all_batch, 4096)
+        if isinstance(screen, bool) or not isinstance(screen, (int, np.integer)) or not 0 <= screen <= 10**6:
+            raise ValueError(f"screen must be a whole number from 0 to 1e+06, got {screen!r}")
+        # A batch never holds more starts than the solve may use, so `restarts` is honoured exactly.
+        batch, self.all_batch = min(batch, self.restarts), min(self.all_batch, self.restarts)
         self.engine = BatchLM(self.arm, batch=batch, screen=screen, max_iter=max_iter, w_rot=w_rot,
                               release_limits=release_limits)
         self._all_engine: BatchLM | None = None
@@ -157,6 +164,7 @@ class IKSolver:
         target = as_target(target, self.arm)
         rng = make_rng(seed)
         if all_solutions:
+            check_finite_solutions(self.arm, self.position_only)
             return self._solve_all(target, rng, x0, max_time, t0)
         out = self.engine.solve(target.T, rng, tol_pos=self.tol_pos, tol_rot=self.tol_rot, max_starts=self.restarts,
                                 x0=None if x0 is None else np.asarray(x0, dtype=float), max_time=max_time)
@@ -325,20 +333,24 @@ def solve_ik(
         new random points (local first stage) or new seeds (global first stage).
     seed : int, SeedSequence or Generator, optional
     tol_pos, tol_rot : float
-        Success tolerances: position error (m) and orientation angle (rad).
+        Success tolerances: position error (m) and orientation angle (rad), finite and
+        positive (``tol_rot`` at most pi).
     restarts : int, optional
-        Starts (``"auto"``; default 400) or chain runs (other methods; default 20).
+        Starts (``"auto"``; default 400) or chain runs (other methods; default 20), from 1 to
+        ``MAX_RESTARTS``; never more are used (fewer than 8 shrink the default method's batch).
     all_solutions : bool
         Keep going after the first solution and return every distinct one (distinct after
-        wrapping revolute angles), each with its errors.
+        wrapping revolute angles), each with its errors. Only for arms with finitely many
+        solutions: at most 6 joints (3 with ``position_only``); a redundant arm (iiwa14,
+        Panda) is refused, as its solutions form a continuum.
     release_limits : bool
         Ignore the revolute joint limits (angles wrapped to ``[-pi, pi)``).
     x0 : array_like, optional
         A first start.
     max_time : float, optional
-        Wall-time limit (s).
+        Wall-time limit (s), positive.
     max_evals : int
-        Evaluation budget of one chain run (other methods).
+        Evaluation budget of one chain run (other methods), at least 1.
     orientation, position, w_rot
         The objective of other methods (see :class:`IKProblem`); default the well-conditioned
         ``"frame"`` orientation term, ``orientation="paper"`` for the paper's Eq. 2.
@@ -346,13 +358,26 @@ def solve_ik(
         Reach the target's position with any orientation: no orientation term, ``tol_rot``
         ignored (the angle is still reported). With ``all_solutions`` only for arms of at most
         3 joints: a longer arm reaches a point in a continuum of configurations.
+
+    Raises
+    ------
+    ValueError
+        For a tolerance, count or time that is not finite and positive (named in the message),
+        and for ``all_solutions`` on a redundant arm.
     """
     arm = get_robot(arm)
+    tol_pos = check_tolerance("tol_pos", tol_pos, "m")
     if position_only:
-        if all_solutions and arm.n > 3:
-            raise ValueError(f"all_solutions with position_only needs an arm of at most 3 joints: {arm.name} has "
-                             f"{arm.n}, so a reachable position has a continuum of configurations")
         tol_rot = math.inf
+    else:
+        tol_rot = check_tolerance("tol_rot", tol_rot, "rad", upper=math.pi)
+    if restarts is not None:
+        restarts = check_count("restarts", restarts)
+    max_evals = check_count("max_evals", max_evals, upper=10**9)
+    if max_time is not None:
+        max_time = check_tolerance("max_time", max_time, "s", upper=math.inf)
+    if all_solutions:
+        check_finite_solutions(arm, position_only)
     if method == DEFAULT_METHOD:
         solver = _solver(arm, release_limits=release_limits, tol_pos=tol_pos, tol_rot=tol_rot,
                          restarts=DEFAULT_STARTS if restarts is None else int(restarts), position_only=position_only)
@@ -360,6 +385,46 @@ def solve_ik(
     return _solve_with_chain(arm, target, method, seed, tol_pos, tol_rot,
                              DEFAULT_CHAIN_RESTARTS if restarts is None else int(restarts), all_solutions,
                              release_limits, x0, max_time, max_evals, orientation, position, w_rot, position_only)
+
+
+#: Largest number of starts or chain runs one solve accepts (beyond it a typo is likelier).
+MAX_RESTARTS = 10**6
+
+
+def check_tolerance(name: str, value: Any, unit: str, upper: float = math.inf) -> float:
+    """A finite positive tolerance (at most ``upper``), or a one-line error naming the value."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a positive number ({unit}), got {value!r}") from None
+    if isinstance(value, bool) or not (v > 0 and math.isfinite(v)):
+        raise ValueError(f"{name} must be a finite positive number ({unit}), got {value!r}")
+    if v > upper:
+        hint = " (every orientation is within pi rad: use position_only for any orientation)" if upper == math.pi else ""
+        raise ValueError(f"{name} must be at most {upper:g} {unit}, got {value!r}{hint}")
+    return v
+
+
+def check_count(name: str, value: Any, upper: int = MAX_RESTARTS) -> int:
+    """An integer in ``[1, upper]``, or a one-line error naming the value."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer, float, np.floating)) or \
+            not float(value).is_integer() or not 1 <= value <= upper:
+        raise ValueError(f"{name} must be a whole number from 1 to {upper:g}, got {value!r}")
+    return int(value)
+
+
+def check_finite_solutions(arm: Arm, position_only: bool) -> None:
+    """Refuse an all-solutions search where the solutions are a continuum: an arm with more
+    joints than the task has dimensions (6 for a pose, 3 for a position) reaches a reachable
+    target in a self-motion manifold, so "every distinct solution" has no finite answer and
+    any count would only reflect the number of starts."""
+    task = 3 if position_only else 6
+    if arm.n > task:
+        what = "position" if position_only else "pose"
+        raise ValueError(
+            f"all_solutions{' with position_only' if position_only else ''} needs an arm of at most {task} joints: "
+            f"{arm.name} has {arm.n}, so a reachable {what} has a continuum of configurations (solve with several "
+            f"seeds to sample it)")
 
 
 def _solve_with_chain(arm: Arm, target: Any, method: str, seed: SeedLike, tol_pos: float, tol_rot: float,
