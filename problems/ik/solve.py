@@ -282,7 +282,8 @@ def within_arm_limits(arm: Arm, X: np.ndarray, tol: float = 1e-9) -> np.ndarray:
     X = np.atleast_2d(X)
     lo, hi = arm.lower, arm.upper
     direct = (X >= lo - tol) & (X <= hi + tol)
-    shifted = lo + np.mod(X - lo + tol, TWO_PI) - tol  # the smallest representative >= lo - tol
+    with np.errstate(invalid="ignore"):  # unlimited joints (lo = -inf) give nan here, unused below
+        shifted = lo + np.mod(X - lo + tol, TWO_PI) - tol  # the smallest representative >= lo - tol
     modular = np.where(np.isfinite(lo), shifted <= hi + tol, True)
     return np.all(direct | (arm.revolute & modular), axis=1)
 
