@@ -329,3 +329,27 @@ def test_urdf_in_study_specs_and_the_cli(tmp_path, capsys):
     assert ik_main(["--urdf", str(path), "--tip", "nope", "--pose", "0.5", "0", "0.5"]) == 2
     err = capsys.readouterr().err
     assert "tip_link: unknown link 'nope'" in err and err.count("\n") == 1
+
+
+def test_a_study_file_runs_ik_on_a_urdf(tmp_path):
+    from optframe.studies import load_study, run_study
+
+    path = tmp_path / "puma.urdf"
+    path.write_text(get_robot("puma560").to_urdf())
+    study = tmp_path / "study.toml"
+    study.write_text(f'''
+name = "urdf-study"
+seed = 1
+repetitions = 2
+start = "uniform"
+[stopping]
+max_evals = 3000
+[[algorithms]]
+label = "lm"
+spec = "lm"
+[[problems]]
+label = "puma as URDF"
+spec = "ik:urdf(file='{path}', base='world', tip='tool', joints=[0.1, 0.2, 0.3, 0.4, 0.5, 0.6], orientation='frame')"
+''')
+    run = run_study(load_study(study), executor="serial", store=tmp_path / "s.sqlite", progress=False)
+    assert (run.total, run.done, run.failed) == (2, 2, 0)

@@ -395,10 +395,12 @@ class Arm:
         """A copy with some constructor arguments changed (joints or chain, base, tool, name, ...)."""
         kw: dict[str, Any] = dict(convention=self.convention, base=self.base, tool=self.tool, name=self.name,
                                   source=self.source, max_solutions=self.max_solutions)
-        if self.joints is not None and "chain" not in changes:
+        if "chain" not in changes and ("joints" in changes or self.joints is not None):
             kw["joints"] = self.joints
         else:
             kw["chain"] = self.chain
+            if self.joints is not None:  # a DH arm given a general form: no longer labelled DH
+                kw["convention"] = None
         kw.update(changes)
         return Arm(**kw)
 
