@@ -188,3 +188,70 @@ def test_limits_wrap_and_sampling():
     np.testing.assert_allclose(lo, -math.pi)
     Q = free.random_configurations(np.random.default_rng(0), 50)
     assert np.all((Q >= -math.pi) & (Q <= math.pi))
+
+
+# ----------------------------------------------------------------- the general form
+@pytest.mark.parametrize("name", ROBOTS)
+def test_dh_arms_are_the_general_form(name):
+    """The DH constructors fill the general form; evaluated in the other association
+    (fixed first) the same chain gives the same FK and Jacobian to rounding."""
+    arm = get_robot(name)
+    ch = arm.chain
+    assert ch.fixed.shape == (arm.n + 1, 4, 4) and ch.axis.shape == (arm.n, 3)
+    np.testing.assert_array_equal(ch.axis, np.tile([0.0, 0.0, 1.0], (arm.n, 1)))
+    np.testing.assert_array_equal(ch.fixed[0 if arm.convention == "standard" else -1], np.eye(4))
+    general = Arm.from_chain(ch, base=arm.base, tool=arm.tool)
+    assert general.convention == "general" and not general.motion_first
+    Q = configurations(arm, 200, seed=4)
+    T, J = arm.fk_jacobian(Q)
+    Tg, Jg = general.fk_jacobian(Q)
+    np.testing.assert_allclose(Tg, T, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(Jg, J, rtol=0, atol=1e-14)
+
+
+def test_general_chain_with_offsets_and_prismatic_axes_against_composition():
+    rng = np.random.default_rng(7)
+    n = 5
+    fixed = np.array([np.eye(4)] * (n + 1))
+    for T in fixed:
+        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        T[:3, :3] = q * np.sign(np.linalg.det(q))
+        T[:3, 3] = rng.normal(size=3)
+    axis = rng.normal(size=(n, 3))
+    axis /= np.linalg.norm(axis, axis=1)[:, None]
+    from optframe.problems.ik import SerialChain
+
+    chain = SerialChain(fixed=fixed, axis=axis, revolute=[True, False, True, True, False],
+                        offset=rng.normal(size=n), lower=-np.ones(n), upper=np.ones(n))
+    arm = Arm.from_chain(chain)
+    Q = configurations(arm, 20)
+    for q, T in zip(Q, arm.fk(Q)):
+        E = np.eye(4)
+        for i in range(n):
+            M = np.eye(4)
+            v = q[i] + chain.offset[i]
+            if chain.revolute[i]:
+                K = np.array([[0, -axis[i, 2], axis[i, 1]], [axis[i, 2], 0, -axis[i, 0]], [-axis[i, 1], axis[i, 0], 0]])
+                M[:3, :3] = np.eye(3) + math.sin(v) * K + (1 - math.cos(v)) * K @ K
+            else:
+                M[:3, 3] = v * axis[i]
+            E = E @ fixed[i] @ M
+        np.testing.assert_allclose(T, E @ fixed[n], atol=1e-12)
+    released = arm.released()
+    assert np.isinf(released.lower).all() and released.joints is None
+
+
+@pytest.mark.parametrize("kw, message", [
+    (dict(axis=[[0, 0, 2.0]]), "is not a unit vector"),
+    (dict(axis=np.zeros((0, 3))), "n >= 1"),
+    (dict(fixed=np.array([np.eye(4)] * 3)), "needs 2 fixed transforms"),
+    (dict(lower=[1.0], upper=[-1.0]), "bad limits"),
+    (dict(offset=[math.nan]), "offsets must be finite"),
+    (dict(fixed=np.array([np.eye(4), 2 * np.eye(4)])), "rigid transform"),
+])
+def test_serial_chain_rejects_bad_input(kw, message):
+    from optframe.problems.ik import SerialChain
+
+    args = dict(fixed=np.array([np.eye(4)] * 2), axis=[[0, 0, 1.0]], revolute=[True]) | kw
+    with pytest.raises(ValueError, match=message):
+        SerialChain(**args)
