@@ -5,7 +5,8 @@
   same file composed by hand here (xml.etree + scipy rotations, no optframe or yourdfpy code);
 * FK agrees with KDL (through pytracik, in the ``test`` extra) and with pinocchio (``pin``,
   optional) at random configurations, to 1e-10, on the catalog URDFs, the fixture and the
-  manufacturers' descriptions of ``example-robot-data`` (optional: 131 MB);
+  manufacturers' descriptions of ``example-robot-data`` (optional: 131 MB) and ``rtb-data``
+  (optional: 45 MB);
 * the Jacobian agrees with finite differences of FK;
 * bad URDFs get one-line errors naming what is wrong;
 * IK on URDF arms: the judge, continuous joints, all solutions.
@@ -53,7 +54,20 @@ MANUFACTURER = {
 }
 
 
+#: Plain URDFs of rtb-data (the Robotics Toolbox's data, 45 MB; most of its robots are xacro).
+RTB_DATA = {
+    "kuka_iiwa14_r820": ("kuka_description/kuka_lbr_iiwa/urdf/lbr_iiwa_14_r820.urdf", "base_link", "tool0"),
+    "abb_irb140": ("abb_irb140_description/urdf/irb140.urdf", "base_link", "tool0"),
+    "kuka_kr16": ("kuka_description/kuka_kr16/urdf/kr16_2.urdf", "base_link", "tool0"),
+    "puma560": ("unimation_puma560_description/urdf/puma560_robot.urdf", "link1", "link7"),
+}
+
+
 def manufacturer(name: str) -> tuple[str, str, str]:
+    if name in RTB_DATA:
+        rtbdata = pytest.importorskip("rtbdata", reason="rtb-data is not installed (optional: pip install rtb-data)")
+        file, base, tip = RTB_DATA[name]
+        return str(pathlib.Path(rtbdata.__file__).parent / "xacro" / file), base, tip
     d = robots_dir()
     if d is None:
         pytest.skip("example-robot-data is not installed (optional: pip install 'optframe[robots]')")
@@ -199,7 +213,8 @@ def pinocchio_fk(text: str, tip: str, names: tuple[str, ...], Q: np.ndarray) -> 
 
 
 def _descriptions() -> list[str]:
-    return [f"catalog:{n}" for n in robot_names()] + ["fixture"] + [f"maker:{n}" for n in MANUFACTURER]
+    return ([f"catalog:{n}" for n in robot_names()] + ["fixture"] + [f"maker:{n}" for n in MANUFACTURER]
+            + [f"maker:{n}" for n in RTB_DATA])
 
 
 def _load(which: str) -> tuple[str, str, str]:
@@ -353,3 +368,12 @@ spec = "ik:urdf(file='{path}', base='world', tip='tool', joints=[0.1, 0.2, 0.3, 
 ''')
     run = run_study(load_study(study), executor="serial", store=tmp_path / "s.sqlite", progress=False)
     assert (run.total, run.done, run.failed) == (2, 2, 0)
+
+
+@pytest.mark.parametrize("which", [w for w in _descriptions() if w.startswith("maker:")])
+def test_ik_on_manufacturer_descriptions(which):
+    text, base, tip = _load(which)
+    arm = Arm.from_urdf(text, base_link=base, tip_link=tip)
+    for i, T in enumerate(arm.fk(configurations(arm, 10, seed=8))):
+        res = solve_ik(arm, T, seed=i)
+        assert res.success and res.position_error <= 1e-6 and res.rotation_error <= 1e-6 and res.inside_limits
