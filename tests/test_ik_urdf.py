@@ -65,7 +65,8 @@ RTB_DATA = {
 
 def manufacturer(name: str) -> tuple[str, str, str]:
     if name in RTB_DATA:
-        rtbdata = pytest.importorskip("rtbdata", reason="rtb-data is not installed (optional: pip install rtb-data)")
+        rtbdata = pytest.importorskip("rtbdata",
+                                      reason="rtb-data is not installed (optional: pip install 'optframe[robots]')")
         file, base, tip = RTB_DATA[name]
         return str(pathlib.Path(rtbdata.__file__).parent / "xacro" / file), base, tip
     d = robots_dir()
