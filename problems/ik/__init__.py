@@ -93,7 +93,8 @@ def _urdf_arm(path: str, stamp: int | None, base: str | None, tip: str | None, c
 FAMILY = {name: _factory(name) for name in robot_names()} | {"urdf": ik_urdf}
 
 __all__ = [
-    "Arm", "FAMILY", "IKProblem", "SerialChain", "IKResult", "IKSolution", "IKSolver", "Joint", "PAPER_JOINTS_DEG", "PoseError",
+    "Arm", "FAMILY", "IKProblem", "IKResult", "IKSolution", "IKSolver", "Joint", "PAPER_JOINTS_DEG", "PoseError",
+    "SerialChain",
     "RotationError", "RotationProjectionWarning", "TOL_POS", "TOL_ROT", "Target", "default_joints", "get_robot",
     "list_robots", "make_target", "robot_names", "solve_ik", "wrap_angle",
 ]

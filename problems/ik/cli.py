@@ -1,7 +1,8 @@
 """``optframe ik``: solve a catalog robot's (or a URDF chain's) inverse kinematics from the
 command line.
 
-    optframe ik (ROBOT | --urdf FILE [--base LINK] [--tip LINK]) (--pose X Y Z [--rot R11 ... R33 | --quat W X Y Z | --position-only]
+    optframe ik (ROBOT | --urdf FILE [--base LINK] [--tip LINK])
+                (--pose X Y Z [--rot R11 ... R33 | --quat W X Y Z | --position-only]
                        | --from-joints T1 ... Tn [--position-only])
                 [--all] [--method SPEC] [--release-limits] [--seed N] [--plot FILE.png]
 

@@ -401,7 +401,8 @@ def check_tolerance(name: str, value: Any, unit: str, upper: float = math.inf) -
     if isinstance(value, bool) or not (v > 0 and math.isfinite(v)):
         raise ValueError(f"{name} must be a finite positive number ({unit}), got {value!r}")
     if v > upper:
-        hint = " (every orientation is within pi rad: use position_only for any orientation)" if upper == math.pi else ""
+        hint = (" (every orientation is within pi rad: use position_only for any orientation)"
+                if upper == math.pi else "")
         raise ValueError(f"{name} must be at most {upper:g} {unit}, got {value!r}{hint}")
     return v
 

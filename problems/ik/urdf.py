@@ -245,7 +245,9 @@ def rpy_from_rotation(R: np.ndarray) -> tuple[float, float, float]:
     pitch = math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
     yaw = math.atan2(R[1, 0], R[0, 0]) if math.hypot(R[0, 0], R[1, 0]) > 1e-12 else 0.0
     cy, sy, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
-    Rzy = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]]) @ np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+    Rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+    Ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+    Rzy = Rz @ Ry
     M = Rzy.T @ R
     return math.atan2(M[2, 1], M[1, 1]), pitch, yaw
 
@@ -254,6 +256,11 @@ def _origin(T: np.ndarray) -> str:
     r, p, y = rpy_from_rotation(T[:3, :3])
     xyz = " ".join(repr(float(v)) for v in T[:3, 3])
     return f'<origin xyz="{xyz}" rpy="{r!r} {p!r} {y!r}"/>'
+
+
+def _fixed_joint(name: str, parent: str, child: str, T: np.ndarray) -> str:
+    return (f'  <joint name="{name}" type="fixed"><parent link="{parent}"/><child link="{child}"/>'
+            f'{_origin(T)}</joint>')
 
 
 def arm_to_urdf(arm: Arm, *, name: str | None = None) -> str:
@@ -268,7 +275,7 @@ def arm_to_urdf(arm: Arm, *, name: str | None = None) -> str:
     ch = arm.chain
     lines = [f'<robot name="{name or arm.name}">', '  <link name="world"/>']
     lines += [f'  <link name="link{i}"/>' for i in range(ch.n + 1)] + ['  <link name="tip"/>', '  <link name="tool"/>']
-    lines.append(f'  <joint name="base" type="fixed"><parent link="world"/><child link="link0"/>{_origin(arm.base)}</joint>')
+    lines.append(_fixed_joint("base", "world", "link0", arm.base))
     for i in range(ch.n):
         theta = ch.offset[i]
         motion = np.eye(4)
@@ -287,7 +294,7 @@ def arm_to_urdf(arm: Arm, *, name: str | None = None) -> str:
         axis = " ".join(repr(float(v)) for v in u)
         lines.append(f'  <joint name="{ch.names[i]}" type="{kind}"><parent link="link{i}"/><child link="link{i + 1}"/>'
                      f'{_origin(ch.fixed[i] @ motion)}<axis xyz="{axis}"/>{limit}</joint>')
-    lines.append(f'  <joint name="tip" type="fixed"><parent link="link{ch.n}"/><child link="tip"/>{_origin(ch.fixed[-1])}</joint>')
-    lines.append(f'  <joint name="tool" type="fixed"><parent link="tip"/><child link="tool"/>{_origin(arm.tool)}</joint>')
+    lines.append(_fixed_joint("tip", f"link{ch.n}", "tip", ch.fixed[-1]))
+    lines.append(_fixed_joint("tool", "tip", "tool", arm.tool))
     lines.append("</robot>")
     return "\n".join(lines) + "\n"
