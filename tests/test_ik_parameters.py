@@ -96,3 +96,23 @@ def test_cli_all_on_a_redundant_arm_is_refused(capsys):
     assert ik_main(["iiwa14", "--from-joints", "10", "20", "30", "40", "50", "60", "70", "--all", "--seed", "0"]) == 2
     err = capsys.readouterr().err
     assert "iiwa14 has 7, so a reachable pose has a continuum" in err and err.count("\n") == 1
+
+
+@pytest.mark.parametrize("value", ["nan", "inf"])  # ("-inf" reads as an option to argparse)
+def test_non_finite_joint_values_are_refused(capsys, value):
+    """Before: a target FK'd from nan joints ran 400 starts and reported "no configuration evaluated"."""
+    assert ik_main(["puma560", "--from-joints", value, "0", "0", "0", "0", "0"]) == 2
+    assert "joint values must be finite" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="joint values must be finite"):
+        make_target(joints=[float(value)] + [0.0] * 5, arm=get_robot("puma560"))
+    with pytest.raises(ValueError, match="joint values must be finite"):
+        make_target(joints=[-math.inf] + [0.0] * 5, arm=get_robot("puma560"))
+
+
+def test_plot_to_a_folder_is_refused_before_solving(capsys, tmp_path):
+    """Before: ``--plot DIR`` solved, then matplotlib wrote DIR.png beside the folder."""
+    assert ik_main(PUMA_FROM + ["--plot", str(tmp_path)]) == 2
+    assert "is a directory" in capsys.readouterr().err
+    assert not (tmp_path.parent / (tmp_path.name + ".png")).exists()
+    assert ik_main(PUMA_FROM + ["--plot", str(tmp_path / "no" / "arm.png")]) == 2
+    assert "does not exist" in capsys.readouterr().err

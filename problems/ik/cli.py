@@ -20,6 +20,7 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -75,6 +76,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"{row['name']:10s} {row['dof']} dof {row['joints']:8s} {row['convention']:8s} {row['title']}")
         return 0
     arm = _arm(args)
+    if args.plot:
+        _check_plot_path(args.plot)
     target = _target(args, arm)
     result = solve_ik(arm, target, method=args.method, seed=args.seed, tol_pos=args.tol_pos, tol_rot=args.tol_rot,
                       restarts=args.restarts, all_solutions=args.all, release_limits=args.release_limits,
@@ -87,6 +90,16 @@ def run(args: argparse.Namespace) -> int:
         if not args.json:
             print(f"plot written to {args.plot}")
     return 0 if result.success else 1
+
+
+def _check_plot_path(path: str) -> None:
+    """Before solving: a plot goes to a file in an existing folder (matplotlib would write
+    ``DIR.png`` beside a folder given by mistake)."""
+    p = Path(path)
+    if p.is_dir():
+        raise ValueError(f"--plot {path!r} is a directory; give a file such as {str(p / 'arm.png')!r}")
+    if not p.parent.is_dir():
+        raise ValueError(f"--plot {path!r}: the folder {str(p.parent)!r} does not exist")
 
 
 def _arm(args: argparse.Namespace) -> Any:

@@ -166,7 +166,10 @@ def make_target(
     if joints is not None:
         if arm is None:
             raise ValueError("a target from joint values needs the arm")
-        return Target(_frozen(arm.fk(np.asarray(joints, dtype=float))))
+        q = np.asarray(joints, dtype=float)
+        if not np.isfinite(q).all():
+            raise ValueError(f"joint values must be finite, got {q.tolist()}")
+        return Target(_frozen(arm.fk(q)))
     if pose is not None:
         T = np.array(pose, dtype=float)
         if T.shape != (4, 4):
