@@ -255,3 +255,41 @@ def test_serial_chain_rejects_bad_input(kw, message):
     args = dict(fixed=np.array([np.eye(4)] * 2), axis=[[0, 0, 1.0]], revolute=[True]) | kw
     with pytest.raises(ValueError, match=message):
         SerialChain(**args)
+
+
+def dh_matrices_written_out(arm: Arm, Q: np.ndarray) -> np.ndarray:
+    """The DH matrices entry by entry, as the DH-row code before the general form computed them
+    (cos/sin of the joint angle times the twist's, alpha's +-90 degree zeros exact), (n, k, 4, 4)."""
+    k = Q.shape[0]
+    A = np.zeros((arm.n, k, 4, 4))
+    for i, j in enumerate(arm.joints):
+        ca, sa = math.cos(j.alpha), math.sin(j.alpha)
+        ca, sa = (0.0 if abs(ca) < 1e-15 else ca), (0.0 if abs(sa) < 1e-15 else sa)
+        th = Q[:, i] + j.theta if j.revolute else np.full(k, j.theta)
+        d = np.full(k, j.d) if j.revolute else Q[:, i] + j.d
+        ct, st = np.cos(th), np.sin(th)
+        a = A[i]
+        if arm.convention == "standard":
+            a[:, 0] = np.stack([ct, -(st * ca), st * sa, ct * j.a], axis=1)
+            a[:, 1] = np.stack([st, ct * ca, -(ct * sa), st * j.a], axis=1)
+            a[:, 2, 1], a[:, 2, 2], a[:, 2, 3] = sa, ca, d
+        else:
+            a[:, 0] = np.stack([ct, -st, np.zeros(k), np.full(k, j.a)], axis=1)
+            a[:, 1] = np.stack([st * ca, ct * ca, np.full(k, -sa), d * -sa], axis=1)
+            a[:, 2] = np.stack([st * sa, ct * sa, np.full(k, ca), d * ca], axis=1)
+        a[:, 3, 3] = 1.0
+    return A
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_dh_arms_on_the_general_form_are_bit_for_bit(name):
+    """The general form evaluates a DH arm in the DH grouping, so its link matrices are the DH
+    matrices exactly and FK is the same product (no rounding moved)."""
+    arm = get_robot(name)
+    Q = configurations(arm, 300, seed=9)
+    A = dh_matrices_written_out(arm, Q)
+    np.testing.assert_array_equal(arm.link_matrices(Q), A)
+    F = np.broadcast_to(arm.base, (len(Q), 4, 4)).copy()
+    for Ai in A:
+        F = np.matmul(F, Ai)
+    np.testing.assert_array_equal(arm.fk(Q), F @ arm.tool if not np.array_equal(arm.tool, np.eye(4)) else F)
