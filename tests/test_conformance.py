@@ -43,7 +43,10 @@ def test_algorithm_conforms(name, check):
 HEDAR_CASES = [f"hedar:{hid}" for hid in sorted(HEDAR)] + [
     "hedar:rosenbrock(n=3)", "hedar:michalewicz(n=5)", "hedar:trid(n=6)", "hedar:zakharov(n=7)"]
 #: Inverse kinematics (residuals and their Jacobian too).
-IK_CASES = [n for n in problems.names() if n.startswith("ik:")] + ["ik:puma560(position_only=True)"]
+#: ``ik:urdf`` needs a file: it is checked on the URDF fixture that uses every joint kind.
+_URDF_FIXTURE = Path(__file__).parent / "fixtures" / "odd_arm.urdf"
+IK_CASES = [n for n in problems.names() if n.startswith("ik:") and n != "ik:urdf"] + [
+    "ik:puma560(position_only=True)", f"ik:urdf(file={str(_URDF_FIXTURE)!r}, tip='tcp')"]
 
 
 @pytest.mark.parametrize("spec", HEDAR_CASES + IK_CASES)
