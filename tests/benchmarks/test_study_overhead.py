@@ -115,6 +115,8 @@ def test_runner_overhead_per_run(benchmark, tmp_path):
         benchmark.extra_info["process_2_workers"] = overhead(study, tmp_path / "p.sqlite", "process", 2)
         benchmark.extra_info["parent_cpu_ms_per_run"] = parent_cpu(study, tmp_path / "c.sqlite")
     print(f"\nrunner overhead: {best}")
+    if benchmark.disabled:  # CI's smoke run on a shared machine: a time there proves nothing
+        return
     assert best["overhead_ms_per_run"] <= MAX_OVERHEAD * 1e3
 
 
