@@ -56,7 +56,11 @@ def test_a_few_restarts_are_honoured_exactly():
     unreachable = make_target(position=[5.0, 0.0, 0.0])
     for restarts in (1, 3, 8, 20):
         res = solve_ik("puma560", unreachable, restarts=restarts, seed=0)
-        assert not res.success and res.starts == restarts, (restarts, res.starts)
+        # Never more; fewer only when the stall rule (10 repeats of the closest pose) stops it.
+        assert not res.success and (res.starts == restarts or (
+            restarts > 10 and res.starts < restarts and "stall rule" in res.message)), (restarts, res.starts)
+        full = IKSolver("puma560", restarts=restarts, fail_repeat=0).solve(unreachable, seed=0)
+        assert full.starts == restarts
 
 
 @pytest.mark.parametrize("kw", [dict(max_time=0), dict(max_time=-1.0), dict(max_time=math.nan), dict(max_evals=0),
@@ -67,7 +71,7 @@ def test_time_and_budget_must_be_positive(kw):
         solve_ik("puma560", target(), seed=0, method="lm", **kw)
 
 
-@pytest.mark.parametrize("kw", [dict(batch=0), dict(max_iter=0), dict(screen=-1), dict(all_batch=0),
+@pytest.mark.parametrize("kw", [dict(batch=0), dict(max_iter=0), dict(screen=-1), dict(patience=0), dict(fail_repeat=-1),
                                 dict(tol_pos=-1.0), dict(restarts=0)])
 def test_solver_options_must_be_sane(kw):
     with pytest.raises(ValueError, match=next(iter(kw))):

@@ -10,7 +10,7 @@ import pytest
 
 import optframe
 from optframe.problems.ik import IKProblem, get_robot, make_target, robot_names, solve_ik
-from optframe.problems.ik.batch_lm import BatchLM
+from optframe.problems.ik.engine import CompiledLM
 from optframe.problems.ik.cli import main as ik_main
 
 from test_ik_objective import fd_gradient
@@ -54,7 +54,7 @@ def test_a_weight_on_the_missing_orientation_is_an_error():
     with pytest.raises(ValueError, match="w_rot=0.5 would be ignored"):
         IKProblem("puma560", make_target(position=[0.4, 0.2, 0.3]), position_only=True, w_rot=0.5)
     with pytest.raises(ValueError, match="non-negative"):
-        BatchLM(get_robot("puma560"), w_rot=-1.0)
+        CompiledLM(get_robot("puma560"), w_rot=-1.0)
 
 
 @pytest.mark.parametrize("method", ["auto", "em>lm", "em-mdfp-ik"])

@@ -98,7 +98,7 @@ def test_unreachable_target_is_a_failure_with_the_closest_pose():
     assert not res.success and res.solutions == []
     assert res.q is not None and np.all(np.isfinite(res.q))
     assert 1.0 < res.position_error < 1.5  # the workspace ends about 1.2 m short of the target
-    assert "closest pose" in res.message and "48 starts" in res.message
+    assert "closest pose" in res.message and f"{res.starts} starts" in res.message and res.starts <= 48
     assert get_robot("puma560").within_limits(res.q)
     assert "FAILURE" in str(res)
 
@@ -133,7 +133,7 @@ def test_solver_object_reuse_and_x0():
     q = np.radians(PUMA_JOINTS_DEG)
     res = solver.solve(table5_target(), seed=1, x0=q + 0.01)
     assert res.success and np.abs(res.q - q).max() < 1e-3  # started next to it: converges to it
-    assert res.starts == solver.engine.batch
+    assert res.starts == 1  # x0 is the first start, and it converged
 
 
 @pytest.mark.parametrize("method", ["lm", "em(m=10, max_iter=10)>lm", "ccd(max_iter=200)>lm"])

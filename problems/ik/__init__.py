@@ -24,7 +24,7 @@ import numpy as np
 from .arm import Arm, Joint, SerialChain, wrap_angle
 from .catalog import get_robot, list_robots, robot_names
 from .objective import TOL_POS, TOL_ROT, IKProblem, PoseError
-from .solve import IKResult, IKSolution, IKSolver, solve_ik
+from .solve import IKBatchResult, IKResult, IKSolution, IKSolver, solve_ik, solve_ik_batch
 from .targets import RotationError, RotationProjectionWarning, Target, make_target
 
 #: The paper's example configurations (degrees): Sec. 2.5 and Sec. 3.2 Example 2.
@@ -93,8 +93,8 @@ def _urdf_arm(path: str, stamp: int | None, base: str | None, tip: str | None, c
 FAMILY = {name: _factory(name) for name in robot_names()} | {"urdf": ik_urdf}
 
 __all__ = [
-    "Arm", "FAMILY", "IKProblem", "IKResult", "IKSolution", "IKSolver", "Joint", "PAPER_JOINTS_DEG", "PoseError",
+    "Arm", "FAMILY", "IKBatchResult", "IKProblem", "IKResult", "IKSolution", "IKSolver", "Joint", "PAPER_JOINTS_DEG", "PoseError",
     "SerialChain",
     "RotationError", "RotationProjectionWarning", "TOL_POS", "TOL_ROT", "Target", "default_joints", "get_robot",
-    "list_robots", "make_target", "robot_names", "solve_ik", "wrap_angle",
+    "list_robots", "make_target", "robot_names", "solve_ik", "solve_ik_batch", "wrap_angle",
 ]

@@ -22,20 +22,20 @@ from optframe.result import Stopping
 from optframe.seeding import SeedLike, make_rng
 
 from .arm import TWO_PI, Arm, wrap_angle
-from .batch_lm import BatchLM
 from .catalog import get_robot
+from .engine import STALL_RULE, CompiledLM
 from .objective import TOL_POS, TOL_ROT, IKProblem
 from .targets import Target, as_target, rotation_angle
 
-#: The default method: the vectorised multi-start Levenberg-Marquardt of :mod:`.batch_lm`.
+#: The default method: the compiled multi-start Levenberg-Marquardt of :mod:`.engine`.
 DEFAULT_METHOD = "auto"
 #: Starts allowed to one solve by the default method (and chain runs for other methods: 20).
 DEFAULT_STARTS = 400
 DEFAULT_CHAIN_RESTARTS = 20
 #: Solutions closer than this (max |wrapped joint difference|, rad or m) are one solution.
 DEDUP_TOL = 1e-4
-#: Precision to which the default method drives each solution of an all-solutions search.
-POLISH_TOL = 1e-12
+#: Precision (m and rad) to which the default method drives each solution it returns.
+POLISH_TOL = 1e-10
 
 
 @dataclass
@@ -124,17 +124,23 @@ class IKSolver:
     restarts : int
         Starts allowed to one solve.
     batch, screen, max_iter, w_rot
-        Options of :class:`~optframe.problems.ik.batch_lm.BatchLM` (``w_rot`` in m^2 per rad^2,
-        tuned on the PUMA 560 and fine for the whole catalog).
+        Options of :class:`~optframe.problems.ik.engine.CompiledLM`: each group of starts runs
+        the best ``batch`` of ``screen`` uniform samples (``w_rot`` in m^2 per rad^2, tuned on
+        the PUMA 560 and fine for the whole catalog).
     position_only : bool
         Reach the target position with any orientation (``w_rot = 0``, no angle tolerance).
-    all_batch : int
-        Batch size of an all-solutions search (no screening: diverse starts find more basins).
+    patience : int
+        The saturation rule of an all-solutions search (see :mod:`.engine`): stop after this
+        many consecutive converged starts without a new solution.
+    fail_repeat : int
+        The stall rule (see :mod:`.engine`): stop as unreachable once this many stalled starts
+        ended at the lowest residual (0: run every start).
     """
 
     def __init__(self, arm: Arm | str, *, release_limits: bool = False, tol_pos: float = TOL_POS,
-                 tol_rot: float = TOL_ROT, restarts: int = DEFAULT_STARTS, batch: int = 8, screen: int = 64,
-                 max_iter: int = 20, w_rot: float = 0.2, all_batch: int = 32, position_only: bool = False):
+                 tol_rot: float = TOL_ROT, restarts: int = DEFAULT_STARTS, batch: int = 2, screen: int = 16,
+                 max_iter: int = 20, w_rot: float = 0.2, patience: int = 32, fail_repeat: int = 10,
+                 position_only: bool = False):
         self.arm = get_robot(arm)
         self.release_limits = bool(release_limits)
         self.position_only = bool(position_only)
@@ -145,14 +151,14 @@ class IKSolver:
         self.tol_pos, self.tol_rot = check_tolerance("tol_pos", tol_pos, "m"), float(tol_rot)
         self.restarts = check_count("restarts", restarts)
         batch, max_iter = check_count("batch", batch, 4096), check_count("max_iter", max_iter, 10**6)
-        self.all_batch = check_count("all_batch", all_batch, 4096)
+        patience = check_count("patience", patience, 10**6)
+        if isinstance(fail_repeat, bool) or not isinstance(fail_repeat, (int, np.integer)) or not 0 <= fail_repeat:
+            raise ValueError(f"fail_repeat must be a whole number >= 0, got {fail_repeat!r}")
         if isinstance(screen, bool) or not isinstance(screen, (int, np.integer)) or not 0 <= screen <= 10**6:
             raise ValueError(f"screen must be a whole number from 0 to 1e+06, got {screen!r}")
-        # A batch never holds more starts than the solve may use, so `restarts` is honoured exactly.
-        batch, self.all_batch = min(batch, self.restarts), min(self.all_batch, self.restarts)
-        self.engine = BatchLM(self.arm, batch=batch, screen=screen, max_iter=max_iter, w_rot=w_rot,
-                              release_limits=release_limits)
-        self._all_engine: BatchLM | None = None
+        self.engine = CompiledLM(self.arm, keep=batch, screen=screen, max_iter=max_iter, w_rot=w_rot,
+                                 release_limits=release_limits, patience=patience, fail_repeat=int(fail_repeat),
+                                 polish=POLISH_TOL)
         self.lower, self.upper = self.engine.lower, self.engine.upper
         # Some revolute joint spans more than a turn (or wraps): results get canonical angles.
         self._wide = bool(np.any(self.arm.revolute & ~(self.upper - self.lower < TWO_PI)))
@@ -162,12 +168,11 @@ class IKSolver:
         """Solve one target (see :func:`solve_ik`)."""
         t0 = time.perf_counter()
         target = as_target(target, self.arm)
-        rng = make_rng(seed)
         if all_solutions:
             check_finite_solutions(self.arm, self.position_only)
-            return self._solve_all(target, rng, x0, max_time, t0)
-        out = self.engine.solve(target.T, rng, tol_pos=self.tol_pos, tol_rot=self.tol_rot, max_starts=self.restarts,
-                                x0=None if x0 is None else np.asarray(x0, dtype=float), max_time=max_time)
+            return self._solve_all(target, seed, x0, max_time, t0)
+        out = self.engine.solve(target.T, seed, tol_pos=self.tol_pos, tol_rot=self.tol_rot, max_starts=self.restarts,
+                                x0=x0, max_time=max_time)
         if out.solutions:
             return self._solved(target, out, t0)
         return self._result(target, [], out.best_q, out, t0, "auto")
@@ -190,24 +195,14 @@ class IKSolver:
             solutions=[sol] if sol.success else [], best=sol,
         )
 
-    def _solve_all(self, target: Target, rng: np.random.Generator, x0: Any, max_time: float | None,
+    def _solve_all(self, target: Target, seed: SeedLike, x0: Any, max_time: float | None,
                    t0: float) -> IKResult:
-        if self._all_engine is None:
-            e = self.engine
-            self._all_engine = BatchLM(self.arm, batch=self.all_batch, screen=0, max_iter=e.max_iter,
-                                       w_rot=e.w_rot, release_limits=self.release_limits)
-        found: list[np.ndarray] = []
+        """Every distinct solution, stopped by the arm's known count, the saturation rule or
+        the start budget (see :mod:`.engine`)."""
         limit = None if self.position_only else self.arm.max_solutions  # (the catalog's count is for full poses)
-
-        def record(q: np.ndarray) -> bool:
-            if not any(same_solution(self.arm, q, other) for other in found):
-                found.append(q.copy())
-            return limit is not None and len(found) >= limit
-
-        out = self._all_engine.solve(target.T, rng, tol_pos=self.tol_pos, tol_rot=self.tol_rot,
-                                     max_starts=self.restarts, all_solutions=True, polish_pos=POLISH_TOL,
-                                     polish_rot=math.inf if self.position_only else POLISH_TOL, x0=None if x0 is None else np.asarray(x0, dtype=float),
-                                     max_time=max_time, on_solution=record)
+        out = self.engine.solve(target.T, seed, tol_pos=self.tol_pos, tol_rot=self.tol_rot, max_starts=self.restarts,
+                                all_solutions=True, max_solutions=limit, x0=x0, max_time=max_time)
+        found = out.solutions
         best = found[0] if found else out.best_q
         return self._result(target, found, best, out, t0, "auto")
 
@@ -233,8 +228,10 @@ class IKSolver:
             message = "no configuration evaluated"
         else:
             within = f"{self.tol_pos:g} m" + (" (position only)" if self.position_only else f" / {self.tol_rot:g} rad")
+            rule = " (stall rule: the same closest pose, see optframe.problems.ik.engine)" if getattr(
+                out, "reason", None) == STALL_RULE else ""
             message = (f"no configuration within {within} found in {out.starts} starts"
-                       f"{' (time limit)' if getattr(out, 'timed_out', False) else ''}; closest pose: position error "
+                       f"{' (time limit)' if getattr(out, 'timed_out', False) else rule}; closest pose: position error "
                        f"{main.position_error:.3g} m, angle {main.rotation_error:.3g} rad")
         return IKResult(
             success=success, q=None if main is None else main.q,
@@ -326,9 +323,11 @@ def solve_ik(
     arm : Arm or str
         An arm or a catalog name (``"puma560"``, ``"ur5"``, ...).
     target : Target, (4, 4) array_like, (position, rotation) or dict for ``make_target``
+        Or a ``(k, 4, 4)`` array of many targets: see :func:`solve_ik_batch` (the result is
+        then an :class:`IKBatchResult`).
     method : str
-        ``"auto"`` (default): the vectorised multi-start Levenberg-Marquardt of
-        :mod:`~optframe.problems.ik.batch_lm`. Any other value is an optframe spec (``"lm"``,
+        ``"auto"`` (default): the compiled multi-start Levenberg-Marquardt of
+        :mod:`~optframe.problems.ik.engine`. Any other value is an optframe spec (``"lm"``,
         ``"em>lm"``, ``"em-mdfp-ik"``, ``"ccd"``, ...) run on an
         :class:`~optframe.problems.ik.objective.IKProblem` through the evaluator, restarted from
         new random points (local first stage) or new seeds (global first stage).
@@ -377,6 +376,12 @@ def solve_ik(
     max_evals = check_count("max_evals", max_evals, upper=10**9)
     if max_time is not None:
         max_time = check_tolerance("max_time", max_time, "s", upper=math.inf)
+    if isinstance(target, np.ndarray) and target.ndim == 3:
+        if method != DEFAULT_METHOD or all_solutions or x0 is not None or max_time is not None:
+            raise ValueError("many targets (a (k, 4, 4) array) are solved by method='auto' for one solution each, "
+                             "without all_solutions, x0 or max_time")
+        return solve_ik_batch(arm, target, seed=seed, tol_pos=tol_pos, tol_rot=tol_rot, restarts=restarts,
+                              release_limits=release_limits, position_only=position_only)
     if all_solutions:
         check_finite_solutions(arm, position_only)
     if method == DEFAULT_METHOD:
@@ -477,3 +482,111 @@ class _ChainStats:
         self.starts += 1
         self.iterations += res.nit
         self.evaluations += res.nfev
+
+
+@dataclass
+class IKBatchResult:
+    """The outcome of :func:`solve_ik_batch`: one row per target.
+
+    ``q (k, n)`` is each target's solution, or its closest pose found where ``success`` is
+    False; ``position_error`` (m) and ``rotation_error`` (rad) are judged by the arm's numpy
+    FK (:meth:`Arm.fk`, independent of the engine), ``inside_limits`` against the bounds of
+    the solve, and ``success`` is both errors within tolerance and inside the limits.
+    ``starts`` and ``iterations`` are per target; ``time`` is the wall time of the call (s).
+    """
+
+    q: np.ndarray
+    success: np.ndarray
+    position_error: np.ndarray
+    rotation_error: np.ndarray
+    inside_limits: np.ndarray
+    starts: np.ndarray
+    iterations: np.ndarray
+    arm: str
+    tol_pos: float
+    tol_rot: float
+    time: float
+
+    def __len__(self) -> int:
+        return self.q.shape[0]
+
+    def __str__(self) -> str:
+        k = len(self)
+        return (f"{self.arm}: {int(self.success.sum())}/{k} targets solved in {self.time * 1e3:.3g} ms "
+                f"(max errors {np.nanmax(self.position_error, initial=0):.2e} m, "
+                f"{np.nanmax(self.rotation_error, initial=0):.2e} rad)")
+
+
+def check_targets(T: Any) -> np.ndarray:
+    """A ``(k, 4, 4)`` stack of rigid transforms, or a one-line error naming the first bad one."""
+    T = np.asarray(T, dtype=float)
+    if T.ndim != 3 or T.shape[1:] != (4, 4) or T.shape[0] < 1:
+        raise ValueError(f"many targets must be an array of shape (k, 4, 4) with k >= 1, got shape {T.shape}")
+    finite = np.isfinite(T).all(axis=(1, 2))
+    R = T[:, :3, :3]
+    with np.errstate(invalid="ignore"):
+        dev = np.abs(R.transpose(0, 2, 1) @ R - np.eye(3)).max(axis=(1, 2))
+    ok = finite & (dev <= 1e-9) & (np.linalg.det(np.where(finite[:, None, None], R, np.eye(3))) > 0) & \
+        np.all(T[:, 3] == [0.0, 0.0, 0.0, 1.0], axis=1)
+    if not ok.all():
+        i = int(np.argmin(ok))
+        why = "non-finite entries" if not finite[i] else "no rigid transform (rotation block orthonormal to 1e-9, " \
+            "last row 0 0 0 1; project a rounded rotation with make_target)"
+        raise ValueError(f"target {i} of {T.shape[0]}: {why}")
+    return np.ascontiguousarray(T)
+
+
+def solve_ik_batch(
+    arm: Arm | str,
+    targets: Any,
+    *,
+    seed: SeedLike = None,
+    tol_pos: float = TOL_POS,
+    tol_rot: float = TOL_ROT,
+    restarts: int | None = None,
+    release_limits: bool = False,
+    position_only: bool = False,
+) -> IKBatchResult:
+    """Solve many targets in one call, on all cores, one solution each.
+
+    The targets are split over numba's threads (``numba.set_num_threads`` or the
+    ``NUMBA_NUM_THREADS`` environment variable choose how many); each target has its own
+    random stream from ``seed`` (one word per target from its ``SeedSequence``), so the
+    arrays returned do not depend on the number of threads. Same options as :func:`solve_ik`.
+
+    Parameters
+    ----------
+    arm : Arm or str
+    targets : (k, 4, 4) array_like
+        Exact rigid transforms (rounded rotations: project each with ``make_target``).
+    seed : int, SeedSequence or Generator, optional
+    tol_pos, tol_rot, restarts, release_limits, position_only
+        As for :func:`solve_ik` (``restarts``: starts allowed to each target).
+
+    Returns
+    -------
+    IKBatchResult
+    """
+    t0 = time.perf_counter()
+    arm = get_robot(arm)
+    tol_pos = check_tolerance("tol_pos", tol_pos, "m")
+    tol_rot = math.inf if position_only else check_tolerance("tol_rot", tol_rot, "rad", upper=math.pi)
+    restarts = DEFAULT_STARTS if restarts is None else check_count("restarts", restarts)
+    T = check_targets(targets)
+    solver = _solver(arm, release_limits=release_limits, tol_pos=tol_pos, tol_rot=tol_rot, restarts=restarts,
+                     position_only=position_only)
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        seed = np.random.SeedSequence(int(seed))  # one word per target, not the single-solve shortcut
+    Q, _, stats = solver.engine.solve_many(T, seed, tol_pos=solver.tol_pos, tol_rot=solver.tol_rot,
+                                           max_starts=restarts)
+    if solver._wide:
+        Q = canonical(arm, Q, solver.lower, solver.upper)
+    F = arm.fk(Q)
+    pos = np.linalg.norm(F[:, :3, 3] - T[:, :3, 3], axis=1)
+    rot = rotation_angle(T[:, :3, :3], F[:, :3, :3])
+    inside = np.all((Q >= solver.lower) & (Q <= solver.upper), axis=1)
+    success = (pos <= solver.tol_pos) & (rot <= solver.tol_rot) & inside
+    return IKBatchResult(q=Q, success=success, position_error=pos, rotation_error=rot, inside_limits=inside,
+                         starts=stats[:, 1].astype(np.int64), iterations=stats[:, 2].astype(np.int64),
+                         arm=arm.name, tol_pos=solver.tol_pos, tol_rot=solver.tol_rot,
+                         time=time.perf_counter() - t0)

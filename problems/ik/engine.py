@@ -1,0 +1,680 @@
+"""The compiled IK engine: forward kinematics, geometric Jacobian and a multi-start damped
+least-squares (Levenberg-Marquardt) solve, as numba kernels (``@njit(cache=True)``).
+
+This is the one implementation of the default ``solve_ik`` method. The batched numpy FK and
+Jacobian of :class:`~optframe.problems.ik.arm.Arm` are the public, readable reference for
+arrays of configurations; the kernels here are tested against them (tests/test_ik_engine.py).
+
+The arm, in arrays
+    An :class:`Arm` on the general serial-chain form is handed to the kernels as its
+    link-matrix basis (``L_i = cos Mc_i + sin Ms_i + dist Md_i + M1_i``, see arm.py
+    "Evaluation"), the first and last transforms ``W_0`` and ``end``, the joint axes ``u_i`` in
+    their frames and which frame holds them. So every arm ``SerialChain`` describes (any joint
+    count, revolute and prismatic, base and tool, general axes) runs through the same kernels.
+
+Residual and step (Wampler 1986; Sugihara 2011)
+    ``e = [P_d - P_h; sqrt(w) log(R_d R_h^T)]`` with the matching rows of the geometric
+    Jacobian ``J``; the step solves ``(J^T J + mu I) dq = J^T e`` (Cholesky). The damping
+    follows Sugihara: ``mu = lam (E + mu_floor)`` with ``E = e.e``, so the step tends to
+    Gauss-Newton (quadratic convergence) as ``E`` goes to 0; ``lam`` shrinks after an accepted
+    step and grows after a rejected one. New points are projected onto the joint limits, or
+    wrapped to ``[-pi, pi)`` for periodic (released or unlimited) revolute joints.
+
+Starts and screening
+    Starts come in groups: ``screen`` uniform samples of the sampling box are ranked by a
+    Jacobian-free pose error and the best ``keep`` are run, best first (``screen <= keep``: the
+    group is uniform). A start ends converged (both errors within tolerance), stalled (damping
+    beyond ``mu_max``, or an accepted step that improves ``E`` by less than ``STATIONARY`` of
+    itself: a local minimum or a point pinned by a limit) or after ``max_iter`` iterations.
+
+Polish
+    A converged start is driven on by Gauss-Newton-like steps until both errors are at most
+    ``polish`` (default 1e-10 m / 1e-10 rad) or no step improves ``E`` (the arm's conditioning
+    then sets the floor, and the errors reached are what is reported).
+
+Fast failure (the stall rule)
+    An unreachable target makes every start stall at a local minimum of ``E > 0``; the closest
+    poses repeat. The search stops as unreachable once ``fail_repeat`` stalled starts have ended
+    within a relative ``fail_rtol`` of the lowest stalled residual, no start having converged.
+    A reachable target is stopped by this rule only if its global minimum's basin is missed
+    while one nonzero local minimum is hit ``fail_repeat`` times; the benchmarks measure that
+    success stays at 100 % on random reachable targets. A failure is never reported as a
+    success: success is judged on the returned configuration's errors and limits.
+
+All solutions (the saturation rule)
+    Every converged start is polished and recorded if new (revolute differences wrapped, at
+    most ``DEDUP_TOL`` apart is the same solution). The search stops when the arm's known
+    solution count is reached, or after ``patience`` consecutive converged starts found no new
+    solution. If a missing solution's basin attracts a fraction ``f`` of the converging
+    starts, the chance it is missed when the rule fires is at most ``(1 - f)^patience``: for
+    the default ``patience = 32``, under 3.5 % at ``f = 0.1`` and under 0.01 % at ``f = 0.25``.
+
+Random numbers
+    Each solve draws from its own splitmix64 stream seeded by one 64-bit word, so a result is
+    fixed by its seed whatever the number of threads (targets of a batch are seeded per
+    target).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numba import njit, objmode, prange
+
+from optframe.seeding import SeedLike
+
+if TYPE_CHECKING:
+    from .arm import Arm
+
+#: An accepted step that lowers E by less than this fraction of it counts as a stall.
+STATIONARY = 1e-10
+#: Joint configurations closer than this (max |wrapped difference|) are one solution.
+DEDUP_TOL = 1e-4
+
+# Option vector layout (floats; the counts are whole numbers stored as floats).
+(O_TOL_POS, O_TOL_ROT, O_W, O_LAM0, O_LAM_DOWN, O_LAM_UP, O_FLOOR, O_MU_MAX, O_MAX_ITER, O_SCREEN, O_KEEP,
+ O_MAX_STARTS, O_POLISH_POS, O_POLISH_ROT, O_FAIL_REPEAT, O_FAIL_RTOL, O_ALL, O_PATIENCE, O_MAX_SOL,
+ O_DEADLINE, O_POLISH_ITER) = range(21)
+N_OPTIONS = 21
+
+# Stop reasons (stats[3]).
+SOLVED, BUDGET, STALL_RULE, SATURATED, COUNT_REACHED, TIMED_OUT = range(6)
+
+
+# ------------------------------------------------------------------------ random numbers
+@njit(cache=True)
+def _next(state: np.ndarray) -> float:
+    """A uniform double in [0, 1) from the splitmix64 stream ``state[0]`` (Steele et al. 2014)."""
+    state[0] += np.uint64(0x9E3779B97F4A7C15)
+    z = state[0]
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    z = z ^ (z >> np.uint64(31))
+    return float(z >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+# ------------------------------------------------------------------------ kinematics
+@njit(cache=True)
+def _chain(K, q, T, Z, P, want_axes):
+    """FK of one configuration: the tool pose into ``T (4, 4)`` and, with ``want_axes``, each
+    joint's world axis ``Z (n, 3)`` and a point on it ``P (n, 3)``."""
+    W0, Mc, Ms, M1, Md, end, theta0, d0, rev, u, shift = K
+    n = q.shape[0]
+    F = np.empty((4, 4))
+    G = np.empty((4, 4))
+    L = np.empty((4, 4))
+    F[:, :] = W0
+    for i in range(n):
+        if want_axes and shift == 0:
+            _axis(F, u, i, Z, P)
+        if rev[i]:
+            th = q[i] + theta0[i]
+            c, s = math.cos(th), math.sin(th)
+            for a in range(4):
+                for b in range(4):
+                    L[a, b] = c * Mc[i, a, b] + s * Ms[i, a, b] + M1[i, a, b]
+        else:
+            dist = q[i] + d0[i]
+            for a in range(4):
+                for b in range(4):
+                    L[a, b] = dist * Md[i, a, b] + M1[i, a, b]
+        _mul(F, L, G)
+        F[:, :] = G
+        if want_axes and shift == 1:
+            _axis(F, u, i, Z, P)
+    _mul(F, end, T)
+
+
+@njit(cache=True)
+def _mul(A, B, C):
+    for a in range(4):
+        for b in range(4):
+            C[a, b] = A[a, 0] * B[0, b] + A[a, 1] * B[1, b] + A[a, 2] * B[2, b] + A[a, 3] * B[3, b]
+
+
+@njit(cache=True)
+def _axis(F, u, i, Z, P):
+    for a in range(3):
+        Z[i, a] = F[a, 0] * u[i, 0] + F[a, 1] * u[i, 1] + F[a, 2] * u[i, 2]
+        P[i, a] = F[a, 3]
+
+
+@njit(cache=True)
+def _jacobian(rev, T, Z, P, J):
+    """Geometric Jacobian ``(6, n)``: revolute ``[z x (p - p_i); z]``, prismatic ``[z; 0]``."""
+    n = Z.shape[0]
+    for i in range(n):
+        if rev[i]:
+            rx, ry, rz = T[0, 3] - P[i, 0], T[1, 3] - P[i, 1], T[2, 3] - P[i, 2]
+            J[0, i] = Z[i, 1] * rz - Z[i, 2] * ry
+            J[1, i] = Z[i, 2] * rx - Z[i, 0] * rz
+            J[2, i] = Z[i, 0] * ry - Z[i, 1] * rx
+            J[3, i], J[4, i], J[5, i] = Z[i, 0], Z[i, 1], Z[i, 2]
+        else:
+            J[0, i], J[1, i], J[2, i] = Z[i, 0], Z[i, 1], Z[i, 2]
+            J[3, i] = J[4, i] = J[5, i] = 0.0
+
+
+@njit(cache=True)
+def fk_many(K, Q):
+    """Tool poses ``(k, 4, 4)`` of configurations ``Q (k, n)`` (the kernel FK, for tests)."""
+    k, n = Q.shape
+    out = np.empty((k, 4, 4))
+    Z, P, T = np.empty((n, 3)), np.empty((n, 3)), np.empty((4, 4))
+    for j in range(k):
+        _chain(K, Q[j], T, Z, P, False)
+        out[j] = T
+    return out
+
+
+@njit(cache=True)
+def jacobian_many(K, Q):
+    """Geometric Jacobians ``(k, 6, n)`` of configurations ``Q (k, n)`` (for tests)."""
+    k, n = Q.shape
+    out = np.empty((k, 6, n))
+    Z, P, T = np.empty((n, 3)), np.empty((n, 3)), np.empty((4, 4))
+    for j in range(k):
+        _chain(K, Q[j], T, Z, P, True)
+        _jacobian(K[8], T, Z, P, out[j])
+    return out
+
+
+# ------------------------------------------------------------------------ pose error
+@njit(cache=True)
+def _pose_error(T, Td, sw, e):
+    """``e = [P_d - p; sw log(R_d R^T)]`` into ``e (6,)``; returns ``(|P_d - p|, angle)``.
+
+    ``l = vee(A - A^T)`` with ``A = R_d R^T`` is ``2 sin(phi) a`` and ``tr A - 1 = 2 cos phi``;
+    near ``phi = pi``, where ``l`` loses the axis, it comes from the symmetric part of ``A``.
+    """
+    A = np.empty((3, 3))
+    for a in range(3):
+        for b in range(3):
+            A[a, b] = Td[a, 0] * T[b, 0] + Td[a, 1] * T[b, 1] + Td[a, 2] * T[b, 2]
+    lx, ly, lz = A[2, 1] - A[1, 2], A[0, 2] - A[2, 0], A[1, 0] - A[0, 1]
+    c2 = A[0, 0] + A[1, 1] + A[2, 2] - 1.0
+    ln = math.sqrt(lx * lx + ly * ly + lz * lz)
+    angle = math.atan2(ln, c2)
+    if ln > 1e-6 or c2 > 0.0:
+        scale = angle / ln if ln > 1e-300 else 0.5
+        e[3], e[4], e[5] = sw * scale * lx, sw * scale * ly, sw * scale * lz
+    else:  # phi near pi: A + A^T = 2 cos phi I + 2 (1 - cos phi) a a^T
+        j = 0
+        for a in range(1, 3):
+            if A[a, a] > A[j, j]:
+                j = a
+        ax = np.empty(3)
+        for a in range(3):
+            ax[a] = 0.5 * (A[a, j] + A[j, a])
+        ax[j] = A[j, j] - 0.5 * c2
+        nrm = math.sqrt(ax[0] ** 2 + ax[1] ** 2 + ax[2] ** 2)
+        sign = 1.0 if ax[0] * lx + ax[1] * ly + ax[2] * lz >= 0.0 else -1.0
+        for a in range(3):
+            e[3 + a] = sw * sign * angle * ax[a] / nrm
+    pos2 = 0.0
+    for a in range(3):
+        e[a] = Td[a, 3] - T[a, 3]
+        pos2 += e[a] * e[a]
+    return math.sqrt(pos2), angle
+
+
+@njit(cache=True)
+def _screen_error(K, q, Td, w, T, Z, P):
+    """A Jacobian-free ranking error ``|P_d - p|^2 + w (2 - (tr(R_d^T R) - 1))``, increasing
+    with the angle like ``w phi^2``."""
+    _chain(K, q, T, Z, P, False)
+    d2, tr = 0.0, 0.0
+    for a in range(3):
+        d = Td[a, 3] - T[a, 3]
+        d2 += d * d
+        for b in range(3):
+            tr += Td[a, b] * T[a, b]
+    return d2 + w * (3.0 - tr)
+
+
+# ------------------------------------------------------------------------ one start
+@njit(cache=True)
+def _evaluate(K, q, Td, sw, T, Z, P, J, e, out2):
+    """Residual, ``E``, errors and weighted Jacobian at ``q``; returns ``E``."""
+    _chain(K, q, T, Z, P, True)
+    _jacobian(K[8], T, Z, P, J)
+    for a in range(3, 6):
+        for i in range(J.shape[1]):
+            J[a, i] *= sw
+    pos, ang = _pose_error(T, Td, sw, e)
+    out2[0], out2[1] = pos, ang
+    E = 0.0
+    for a in range(6):
+        E += e[a] * e[a]
+    return E
+
+
+@njit(cache=True)
+def _step(J, e, mu, H, g, dq):
+    """``dq`` solving ``(J^T J + mu I) dq = J^T e`` by Cholesky; False if not positive definite."""
+    n = J.shape[1]
+    for i in range(n):
+        s = 0.0
+        for a in range(6):
+            s += J[a, i] * e[a]
+        g[i] = s
+        for j in range(i + 1):
+            s = 0.0
+            for a in range(6):
+                s += J[a, i] * J[a, j]
+            H[i, j] = s
+        H[i, i] += mu
+    for i in range(n):  # in place: the lower triangle becomes the Cholesky factor
+        for j in range(i + 1):
+            s = H[i, j]
+            for m in range(j):
+                s -= H[i, m] * H[j, m]
+            if i == j:
+                if s <= 0.0:
+                    return False
+                H[i, i] = math.sqrt(s)
+            else:
+                H[i, j] = s / H[j, j]
+    for i in range(n):
+        s = g[i]
+        for m in range(i):
+            s -= H[i, m] * dq[m]
+        dq[i] = s / H[i, i]
+    for i in range(n - 1, -1, -1):
+        s = dq[i]
+        for m in range(i + 1, n):
+            s -= H[m, i] * dq[m]
+        dq[i] = s / H[i, i]
+    return True
+
+
+@njit(cache=True)
+def _project(q, lower, upper, periodic):
+    for i in range(q.shape[0]):
+        if periodic[i]:
+            q[i] = ((q[i] + math.pi) % (2.0 * math.pi)) - math.pi
+        elif q[i] < lower[i]:
+            q[i] = lower[i]
+        elif q[i] > upper[i]:
+            q[i] = upper[i]
+
+
+@njit(cache=True)
+def _descend(K, lim, opt, Td, q, err, work, tol_pos, tol_rot, max_iter):
+    """Damped least squares from ``q`` (changed in place) until both errors are within
+    ``tol_pos``/``tol_rot``, a stall or ``max_iter`` iterations.
+
+    Returns ``(status, E, iterations)``: 0 converged, 1 stalled, 2 out of iterations; ``err``
+    holds the position and angle errors at ``q``.
+    """
+    lower, upper, periodic = lim[0], lim[1], lim[2]
+    T, Z, P, J, e, H, g, dq, qt, Jt, et, err_t = work
+    sw = math.sqrt(opt[O_W])
+    lam, lam_down, lam_up = opt[O_LAM0], opt[O_LAM_DOWN], opt[O_LAM_UP]
+    floor, mu_max = opt[O_FLOOR], opt[O_MU_MAX]
+    n = q.shape[0]
+    E = _evaluate(K, q, Td, sw, T, Z, P, J, e, err)
+    it = 1
+    while True:
+        if err[0] <= tol_pos and err[1] <= tol_rot:
+            return 0, E, it
+        if it >= max_iter:
+            return 2, E, it
+        mu = lam * (E + floor)
+        if mu > mu_max or not _step(J, e, mu, H, g, dq):
+            return 1, E, it
+        for i in range(n):
+            qt[i] = q[i] + dq[i]
+        _project(qt, lower, upper, periodic)
+        Et = _evaluate(K, qt, Td, sw, T, Z, P, Jt, et, err_t)
+        it += 1
+        if Et < E:
+            stationary = E - Et <= STATIONARY * E
+            q[:] = qt
+            J[:, :] = Jt
+            e[:] = et
+            err[0], err[1] = err_t[0], err_t[1]
+            E = Et
+            lam *= lam_down
+            if stationary and not (err[0] <= tol_pos and err[1] <= tol_rot):
+                return 1, E, it
+        else:
+            lam *= lam_up
+
+
+@njit(cache=True)
+def _polish(K, lim, opt, Td, q, err, work):
+    """Drive a converged ``q`` to the polish tolerances; stops when no step improves ``E``."""
+    ppos, prot = opt[O_POLISH_POS], opt[O_POLISH_ROT]
+    best_q = q.copy()
+    best = (err[0], err[1])
+    best_key = max(err[0] / ppos, err[1] / prot)  # the errors in units of their targets
+    it = 0
+    for _ in range(int(opt[O_POLISH_ITER])):
+        status, E, k = _descend(K, lim, opt, Td, q, err, work, ppos, prot, 3)
+        it += k
+        key = max(err[0] / ppos, err[1] / prot)
+        if key < best_key:
+            best_q[:] = q
+            best, best_key = (err[0], err[1]), key
+        if status == 0 or status == 1:
+            break
+    q[:] = best_q
+    err[0], err[1] = best[0], best[1]
+    return it
+
+
+@njit(cache=True)
+def _same(a, b, rev):
+    for i in range(a.shape[0]):
+        d = a[i] - b[i]
+        if rev[i]:
+            d = ((d + math.pi) % (2.0 * math.pi)) - math.pi
+        if abs(d) > DEDUP_TOL:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _now():
+    with objmode(t="float64"):
+        t = _perf_counter()
+    return t
+
+
+def _perf_counter() -> float:
+    return time.perf_counter()
+
+
+# ------------------------------------------------------------------------ one target
+@njit(cache=True)
+def _solve_one(K, lim, opt, Td, seed, x0, sols, sol_err, best_q, stats):
+    """A multi-start solve of one target (see the module docstring).
+
+    ``x0`` (n,) is a first start when finite. Solutions go to ``sols (m, n)`` with their
+    errors in ``sol_err (m, 2)``; ``best_q`` gets the lowest-residual point (the closest pose
+    when nothing converged). ``stats``: solutions, starts, iterations, stop reason, lowest E.
+    """
+    lower, upper, periodic, slo, sspan = lim
+    n = x0.shape[0]
+    tol_pos, tol_rot, w = opt[O_TOL_POS], opt[O_TOL_ROT], opt[O_W]
+    max_iter, screen, keep = int(opt[O_MAX_ITER]), int(opt[O_SCREEN]), int(opt[O_KEEP])
+    max_starts, fail_repeat, fail_rtol = int(opt[O_MAX_STARTS]), int(opt[O_FAIL_REPEAT]), opt[O_FAIL_RTOL]
+    find_all, patience, max_sol = opt[O_ALL] > 0, int(opt[O_PATIENCE]), int(opt[O_MAX_SOL])
+    deadline = opt[O_DEADLINE]
+    timed = deadline < np.inf
+    rev = K[8]
+    work = (np.empty((4, 4)), np.empty((n, 3)), np.empty((n, 3)), np.empty((6, n)), np.empty(6),
+            np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty((6, n)), np.empty(6), np.empty(2))
+    T, Z, P = work[0], work[1], work[2]
+    state = np.empty(1, dtype=np.uint64)
+    state[0] = seed
+    group = max(screen, keep)
+    cand = np.empty((group, n))
+    score = np.empty(group)
+    order = np.arange(group)
+    q = np.empty(n)
+    err = np.empty(2)
+    n_sol, starts, iters, reason = 0, 0, 0, BUDGET
+    best_E = np.inf
+    stall_E, stall_count = np.inf, 0
+    since_new = 0
+    use_x0 = np.isfinite(x0).all()
+    while starts < max_starts:
+        # A group of starts: the best `keep` of `screen` uniform samples (or `keep` uniform ones).
+        for j in range(group):
+            for i in range(n):
+                cand[j, i] = slo[i] + _next(state) * sspan[i]
+        m = keep
+        if screen > keep:
+            for j in range(group):
+                score[j] = _screen_error(K, cand[j], Td, w, T, Z, P)
+            order = np.argsort(score)
+        else:
+            m = group
+        for r in range(m):
+            if starts >= max_starts:
+                break
+            if use_x0:
+                q[:] = x0
+                use_x0 = False
+            else:
+                q[:] = cand[order[r]]
+            _project(q, lower, upper, periodic)
+            starts += 1
+            status, E, k = _descend(K, lim, opt, Td, q, err, work, tol_pos, tol_rot, max_iter)
+            iters += k
+            if E < best_E:
+                best_E = E
+                best_q[:] = q
+            if status == 0:
+                iters += _polish(K, lim, opt, Td, q, err, work)
+                new = True
+                for s in range(n_sol):
+                    if _same(q, sols[s], rev):
+                        new = False
+                        break
+                if new and n_sol < sols.shape[0]:
+                    sols[n_sol] = q
+                    sol_err[n_sol, 0], sol_err[n_sol, 1] = err[0], err[1]
+                    n_sol += 1
+                    since_new = 0
+                else:
+                    since_new += 1
+                if not find_all:
+                    reason = SOLVED
+                    break
+                if max_sol > 0 and n_sol >= max_sol:
+                    reason = COUNT_REACHED
+                    break
+                if since_new >= patience:
+                    reason = SATURATED
+                    break
+            elif n_sol == 0 and fail_repeat > 0:
+                # The stall rule: failed starts ending again and again at the lowest residual.
+                if E < stall_E * (1.0 - fail_rtol):
+                    stall_E, stall_count = E, 1
+                elif E <= stall_E * (1.0 + fail_rtol):
+                    stall_count += 1
+                if stall_count >= fail_repeat:
+                    reason = STALL_RULE
+                    break
+            if timed and _now() > deadline:
+                reason = TIMED_OUT
+                break
+        if reason != BUDGET:
+            break
+    stats[0], stats[1], stats[2], stats[3] = n_sol, starts, iters, reason
+    stats[4] = best_E
+
+
+@njit(cache=True, parallel=True)
+def solve_many(K, lim, opt, Td, seeds, X0, Q, status, stats):
+    """First solutions of ``k`` targets ``Td (k, 4, 4)``, one thread per target (``prange``).
+
+    ``Q (k, n)`` gets each target's solution (or closest pose), ``status (k, 2)`` its
+    position and angle errors, ``stats (k, 5)`` as in :func:`_solve_one`.
+    """
+    k = Td.shape[0]
+    n = X0.shape[1]
+    for j in prange(k):
+        sols = np.empty((1, n))
+        sol_err = np.empty((1, 2))
+        best = np.empty(n)
+        st = np.empty(5)
+        _solve_one(K, lim, opt, Td[j], seeds[j], X0[j], sols, sol_err, best, st)
+        if st[0] > 0:
+            Q[j] = sols[0]
+            status[j, 0], status[j, 1] = sol_err[0, 0], sol_err[0, 1]
+        else:
+            Q[j] = best
+            status[j, 0] = status[j, 1] = np.nan
+        stats[j] = st
+
+
+@njit(cache=True)
+def solve_one(K, lim, opt, Td, seed, x0, max_solutions):
+    """One target, on the calling thread: ``(solutions (s, n), errors (s, 2), best_q, stats)``."""
+    n = x0.shape[0]
+    sols = np.empty((max_solutions, n))
+    sol_err = np.empty((max_solutions, 2))
+    best = np.empty(n)
+    st = np.empty(5)
+    _solve_one(K, lim, opt, Td, seed, x0, sols, sol_err, best, st)
+    s = int(st[0])
+    return sols[:s].copy(), sol_err[:s].copy(), best, st
+
+
+# ------------------------------------------------------------------------ the Python side
+@dataclass
+class Outcome:
+    """What one solve found: the distinct ``solutions`` with their (position m, angle rad)
+    ``errors``, and ``best_q``, the lowest-residual point (the closest pose when nothing
+    converged)."""
+
+    solutions: list[np.ndarray] = field(default_factory=list)
+    errors: list[tuple[float, float]] = field(default_factory=list)
+    best_q: np.ndarray | None = None
+    best_E: float = math.inf
+    starts: int = 0
+    iterations: int = 0
+    evaluations: int = 0
+    reason: int = BUDGET
+
+    @property
+    def timed_out(self) -> bool:
+        return self.reason == TIMED_OUT
+
+
+def seed_words(seed: SeedLike, k: int) -> np.ndarray:
+    """``k`` 64-bit stream seeds: from an integer directly for one solve (cheap), from its
+    ``SeedSequence`` for a batch (one word per target), or drawn from a ``Generator``."""
+    if isinstance(seed, np.random.Generator):
+        return seed.integers(0, 2**64, size=k, dtype=np.uint64)
+    if k == 1 and isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0:
+        return np.array([int(seed) % 2**64], dtype=np.uint64)
+    ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+    return ss.generate_state(k, np.uint64)
+
+
+class CompiledLM:
+    """The compiled multi-start damped least squares for one arm (see the module docstring).
+
+    Parameters
+    ----------
+    arm : Arm
+    keep, screen : int
+        Each group of starts runs the best ``keep`` of ``screen`` uniform samples (``screen <=
+        keep``: ``keep`` uniform starts).
+    max_iter : int
+        Iterations allowed to one start.
+    w_rot : float
+        Weight of the squared orientation residual (m^2 per rad^2); 0 solves for the position
+        only (with ``tol_rot = inf``).
+    release_limits : bool
+        Revolute joints wrap on ``[-pi, pi)`` instead of being clipped to their limits.
+    lam0, lam_down, lam_up, mu_floor, mu_max : float
+        Damping: initial factor, factor after an accepted / rejected step, floor added to E,
+        and the damping beyond which a start counts as stalled.
+    fail_repeat, fail_rtol : int, float
+        The stall rule (0: off).
+    patience : int
+        The saturation rule of an all-solutions search.
+    polish : float
+        Errors (m and rad) to which a converged start is driven.
+    """
+
+    def __init__(self, arm: Arm, *, keep: int = 2, screen: int = 16, max_iter: int = 20, w_rot: float = 0.2,
+                 release_limits: bool = False, lam0: float = 0.05, lam_down: float = 0.25, lam_up: float = 8.0,
+                 mu_floor: float = 1e-6, mu_max: float = 1e4, fail_repeat: int = 10, fail_rtol: float = 0.01,
+                 patience: int = 32, polish: float = 1e-10):
+        if keep < 1 or max_iter < 1:
+            raise ValueError(f"keep and max_iter must be positive, got keep={keep!r}, max_iter={max_iter!r}")
+        if not (w_rot >= 0 and math.isfinite(w_rot)):  # 0: position only
+            raise ValueError(f"w_rot must be a finite non-negative weight, got {w_rot!r}")
+        self.arm, self.n = arm, arm.n
+        self.keep, self.screen, self.max_iter = int(keep), int(screen), int(max_iter)
+        self.batch = self.keep
+        self.w_rot, self.release = float(w_rot), bool(release_limits)
+        self.lower, self.upper = arm.lower.copy(), arm.upper.copy()
+        # Released revolute joints and unlimited ones (URDF continuous joints) wrap on [-pi, pi).
+        self.periodic = arm.revolute & (self.release | (np.isneginf(arm.lower) & np.isposinf(arm.upper)))
+        self.lower[self.periodic], self.upper[self.periodic] = -math.pi, math.pi
+        lo, hi = (arm.released() if self.release else arm).sample_box()
+        pri = arm.prismatic
+        lo[pri], hi[pri] = np.maximum(lo[pri], self.lower[pri]), np.minimum(hi[pri], self.upper[pri])
+        self._sample_lo, self._sample_span = lo, hi - lo
+        f = lambda a: np.array(a, dtype=float)  # noqa: E731 - writable contiguous copies for the kernels
+        self.K = (f(arm._W0), f(arm._Mc[:, 0]), f(arm._Ms[:, 0]), f(arm._M1[:, 0]), f(arm._Md[:, 0]),
+                  f(arm._end_T), f(arm._theta0[:, 0]), f(arm._d0[:, 0]), np.array(arm.revolute, dtype=np.bool_),
+                  f(arm._axes), 0 if arm.motion_first else 1)
+        self.lim = (f(self.lower), f(self.upper), np.array(self.periodic, dtype=np.bool_), f(lo), f(hi - lo))
+        opt = np.zeros(N_OPTIONS)
+        opt[[O_W, O_LAM0, O_LAM_DOWN, O_LAM_UP, O_FLOOR, O_MU_MAX, O_MAX_ITER, O_SCREEN, O_KEEP]] = (
+            w_rot, lam0, lam_down, lam_up, mu_floor, mu_max, max_iter, screen, keep)
+        opt[[O_FAIL_REPEAT, O_FAIL_RTOL, O_PATIENCE, O_POLISH_POS, O_POLISH_ROT, O_POLISH_ITER]] = (
+            fail_repeat, fail_rtol, patience, polish, polish, 8)
+        self._opt = opt
+
+    @property
+    def sample_box(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(lower, span)`` of the box random starts are drawn from."""
+        return self._sample_lo.copy(), self._sample_span.copy()
+
+    def options(self, *, tol_pos: float, tol_rot: float, max_starts: int, all_solutions: bool = False,
+                max_solutions: int | None = None, deadline: float = math.inf, screen: int | None = None,
+                polish: float | None = None) -> np.ndarray:
+        """The option vector of one call."""
+        opt = self._opt.copy()
+        opt[O_TOL_POS], opt[O_TOL_ROT], opt[O_MAX_STARTS] = tol_pos, tol_rot, max_starts
+        opt[O_ALL] = 1.0 if all_solutions else 0.0
+        opt[O_MAX_SOL] = 0 if max_solutions is None else max_solutions
+        opt[O_DEADLINE] = deadline
+        if screen is not None:
+            opt[O_SCREEN] = screen
+        if polish is not None:
+            opt[O_POLISH_POS] = opt[O_POLISH_ROT] = polish
+        if self.w_rot == 0.0:
+            opt[O_POLISH_ROT] = math.inf
+        return opt
+
+    def _x0(self, x0: Any) -> np.ndarray:
+        if x0 is None:
+            return np.full(self.n, np.nan)
+        x = np.array(x0, dtype=float).reshape(-1)
+        if x.shape != (self.n,) or not np.isfinite(x).all():
+            raise ValueError(f"x0 must be {self.n} finite joint values, got {x.tolist()}")
+        return x
+
+    def solve(self, Td: np.ndarray, seed: SeedLike, *, tol_pos: float = 1e-6, tol_rot: float = 1e-6,
+              max_starts: int = 400, all_solutions: bool = False, max_solutions: int | None = None,
+              max_time: float | None = None, x0: Any = None) -> Outcome:
+        """Solve one pose ``Td (4, 4)``: the first solution, or all of them (``all_solutions``:
+        stopped by ``max_solutions``, the saturation rule or ``max_starts``)."""
+        deadline = math.inf if max_time is None else time.perf_counter() + max_time
+        opt = self.options(tol_pos=tol_pos, tol_rot=tol_rot, max_starts=max_starts, all_solutions=all_solutions,
+                           max_solutions=max_solutions, deadline=deadline,
+                           screen=0 if all_solutions else None)  # diverse starts find more basins
+        cap = (max_solutions or 64) if all_solutions else 1
+        sols, errs, best, st = solve_one(self.K, self.lim, opt, np.ascontiguousarray(Td, dtype=float),
+                                         seed_words(seed, 1)[0], self._x0(x0), cap)
+        out = Outcome(solutions=list(sols), errors=[(float(a), float(b)) for a, b in errs], best_q=best,
+                      best_E=float(st[4]), starts=int(st[1]), iterations=int(st[2]), reason=int(st[3]))
+        out.evaluations = out.iterations + (out.starts // max(self.keep, 1)) * (
+            self.screen if self.screen > self.keep and not all_solutions else 0)
+        return out
+
+    def solve_many(self, Td: np.ndarray, seed: SeedLike, *, tol_pos: float = 1e-6, tol_rot: float = 1e-6,
+                   max_starts: int = 400) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """First solutions of ``Td (k, 4, 4)`` on all numba threads: ``(Q (k, n), errors (k, 2)
+        from the engine (nan where nothing converged), stats (k, 5))``."""
+        k = Td.shape[0]
+        opt = self.options(tol_pos=tol_pos, tol_rot=tol_rot, max_starts=max_starts)
+        Q, errs, stats = np.empty((k, self.n)), np.empty((k, 2)), np.empty((k, 5))
+        solve_many(self.K, self.lim, opt, np.ascontiguousarray(Td, dtype=float), seed_words(seed, k),
+                   np.full((k, self.n), np.nan), Q, errs, stats)
+        return Q, errs, stats
