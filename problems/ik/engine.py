@@ -101,12 +101,14 @@ def _next(state: np.ndarray) -> float:
 @njit(cache=True)
 def _chain(K, q, T, Z, P, want_axes):
     """FK of one configuration: the tool pose into ``T (4, 4)`` and, with ``want_axes``, each
-    joint's world axis ``Z (n, 3)`` and a point on it ``P (n, 3)``."""
+    joint's world axis ``Z (n, 3)`` and a point on it ``P (n, 3)``.
+
+    ``T`` must hold 16 more entries of scratch after the pose: it is ``(3, 4, 4)``, the pose
+    in ``T[0]`` (allocation-free: this is the hot loop).
+    """
     W0, Mc, Ms, M1, Md, end, theta0, d0, rev, u, shift = K
     n = q.shape[0]
-    F = np.empty((4, 4))
-    G = np.empty((4, 4))
-    L = np.empty((4, 4))
+    F, L = T[1], T[2]
     F[:, :] = W0
     for i in range(n):
         if want_axes and shift == 0:
@@ -114,26 +116,34 @@ def _chain(K, q, T, Z, P, want_axes):
         if rev[i]:
             th = q[i] + theta0[i]
             c, s = math.cos(th), math.sin(th)
-            for a in range(4):
+            for a in range(3):  # rigid: the last row is 0 0 0 1
                 for b in range(4):
                     L[a, b] = c * Mc[i, a, b] + s * Ms[i, a, b] + M1[i, a, b]
         else:
             dist = q[i] + d0[i]
-            for a in range(4):
+            for a in range(3):
                 for b in range(4):
                     L[a, b] = dist * Md[i, a, b] + M1[i, a, b]
-        _mul(F, L, G)
-        F[:, :] = G
+        _mul_inplace(F, L)
         if want_axes and shift == 1:
             _axis(F, u, i, Z, P)
-    _mul(F, end, T)
+    out = T[0]
+    for a in range(3):
+        for b in range(4):
+            out[a, b] = F[a, 0] * end[0, b] + F[a, 1] * end[1, b] + F[a, 2] * end[2, b]
+        out[a, 3] += F[a, 3]
+    out[3, 0] = out[3, 1] = out[3, 2] = 0.0
+    out[3, 3] = 1.0
 
 
 @njit(cache=True)
-def _mul(A, B, C):
-    for a in range(4):
+def _mul_inplace(F, L):
+    """``F <- F L`` for rigid transforms (rows 0-2; the last rows stay 0 0 0 1)."""
+    for a in range(3):
+        f0, f1, f2, f3 = F[a, 0], F[a, 1], F[a, 2], F[a, 3]
         for b in range(4):
-            C[a, b] = A[a, 0] * B[0, b] + A[a, 1] * B[1, b] + A[a, 2] * B[2, b] + A[a, 3] * B[3, b]
+            F[a, b] = f0 * L[0, b] + f1 * L[1, b] + f2 * L[2, b]
+        F[a, 3] += f3
 
 
 @njit(cache=True)
@@ -164,10 +174,10 @@ def fk_many(K, Q):
     """Tool poses ``(k, 4, 4)`` of configurations ``Q (k, n)`` (the kernel FK, for tests)."""
     k, n = Q.shape
     out = np.empty((k, 4, 4))
-    Z, P, T = np.empty((n, 3)), np.empty((n, 3)), np.empty((4, 4))
+    Z, P, T = np.empty((n, 3)), np.empty((n, 3)), np.zeros((3, 4, 4))
     for j in range(k):
         _chain(K, Q[j], T, Z, P, False)
-        out[j] = T
+        out[j] = T[0]
     return out
 
 
@@ -176,22 +186,23 @@ def jacobian_many(K, Q):
     """Geometric Jacobians ``(k, 6, n)`` of configurations ``Q (k, n)`` (for tests)."""
     k, n = Q.shape
     out = np.empty((k, 6, n))
-    Z, P, T = np.empty((n, 3)), np.empty((n, 3)), np.empty((4, 4))
+    Z, P, T = np.empty((n, 3)), np.empty((n, 3)), np.zeros((3, 4, 4))
     for j in range(k):
         _chain(K, Q[j], T, Z, P, True)
-        _jacobian(K[8], T, Z, P, out[j])
+        _jacobian(K[8], T[0], Z, P, out[j])
     return out
 
 
 # ------------------------------------------------------------------------ pose error
 @njit(cache=True)
-def _pose_error(T, Td, sw, e):
+def _pose_error(TS, Td, sw, e):
     """``e = [P_d - p; sw log(R_d R^T)]`` into ``e (6,)``; returns ``(|P_d - p|, angle)``.
 
     ``l = vee(A - A^T)`` with ``A = R_d R^T`` is ``2 sin(phi) a`` and ``tr A - 1 = 2 cos phi``;
     near ``phi = pi``, where ``l`` loses the axis, it comes from the symmetric part of ``A``.
     """
-    A = np.empty((3, 3))
+    A = TS[1]  # scratch (see _chain)
+    T = TS[0]
     for a in range(3):
         for b in range(3):
             A[a, b] = Td[a, 0] * T[b, 0] + Td[a, 1] * T[b, 1] + Td[a, 2] * T[b, 2]
@@ -207,7 +218,7 @@ def _pose_error(T, Td, sw, e):
         for a in range(1, 3):
             if A[a, a] > A[j, j]:
                 j = a
-        ax = np.empty(3)
+        ax = A[3]
         for a in range(3):
             ax[a] = 0.5 * (A[a, j] + A[j, a])
         ax[j] = A[j, j] - 0.5 * c2
@@ -223,10 +234,11 @@ def _pose_error(T, Td, sw, e):
 
 
 @njit(cache=True)
-def _screen_error(K, q, Td, w, T, Z, P):
+def _screen_error(K, q, Td, w, TS, Z, P):
     """A Jacobian-free ranking error ``|P_d - p|^2 + w (2 - (tr(R_d^T R) - 1))``, increasing
     with the angle like ``w phi^2``."""
-    _chain(K, q, T, Z, P, False)
+    _chain(K, q, TS, Z, P, False)
+    T = TS[0]
     d2, tr = 0.0, 0.0
     for a in range(3):
         d = Td[a, 3] - T[a, 3]
@@ -241,7 +253,7 @@ def _screen_error(K, q, Td, w, T, Z, P):
 def _evaluate(K, q, Td, sw, T, Z, P, J, e, out2):
     """Residual, ``E``, errors and weighted Jacobian at ``q``; returns ``E``."""
     _chain(K, q, T, Z, P, True)
-    _jacobian(K[8], T, Z, P, J)
+    _jacobian(K[8], T[0], Z, P, J)
     for a in range(3, 6):
         for i in range(J.shape[1]):
             J[a, i] *= sw
@@ -306,19 +318,49 @@ def _project(q, lower, upper, periodic):
 @njit(cache=True)
 def _descend(K, lim, opt, Td, q, err, work, tol_pos, tol_rot, max_iter):
     """Damped least squares from ``q`` (changed in place) until both errors are within
-    ``tol_pos``/``tol_rot``, a stall or ``max_iter`` iterations.
+    ``tol_pos``/``tol_rot``, a stall or ``max_iter`` iterations; a converged start then goes
+    on to the polish tolerances (at most ``O_POLISH_ITER`` more iterations, no further once a
+    step fails to lower ``E``), keeping the point with the lower errors.
 
     Returns ``(status, E, iterations)``: 0 converged, 1 stalled, 2 out of iterations; ``err``
     holds the position and angle errors at ``q``.
     """
+    status, E, it = _lm(K, lim, opt, Td, q, err, work, tol_pos, tol_rot, max_iter)
+    if status != 0:
+        return status, E, it
+    ppos, prot = opt[O_POLISH_POS], opt[O_POLISH_ROT]
+    if err[0] <= ppos and err[1] <= prot:
+        return 0, E, it
+    q0 = work[8].copy()
+    q0[:] = q
+    e0, e1 = err[0], err[1]
+    _, E1, k = _lm(K, lim, opt, Td, q, err, work, ppos, prot, int(opt[O_POLISH_ITER]), True)
+    if max(err[0] / ppos, err[1] / prot) > max(e0 / ppos, e1 / prot) or err[0] > tol_pos or err[1] > tol_rot:
+        q[:] = q0  # (E fell, but the errors did not: keep the converged point)
+        err[0], err[1] = e0, e1
+    else:
+        E = E1
+    return 0, E, it + k
+
+
+@njit(cache=True)
+def _lm(K, lim, opt, Td, q, err, work, tol_pos, tol_rot, max_iter, evaluated=False):
+    """The damped least-squares iterations of :func:`_descend` (``evaluated``: ``work`` already
+    holds the residual and Jacobian at ``q``)."""
     lower, upper, periodic = lim[0], lim[1], lim[2]
     T, Z, P, J, e, H, g, dq, qt, Jt, et, err_t = work
     sw = math.sqrt(opt[O_W])
     lam, lam_down, lam_up = opt[O_LAM0], opt[O_LAM_DOWN], opt[O_LAM_UP]
     floor, mu_max = opt[O_FLOOR], opt[O_MU_MAX]
     n = q.shape[0]
-    E = _evaluate(K, q, Td, sw, T, Z, P, J, e, err)
-    it = 1
+    if evaluated:
+        E = 0.0
+        for a in range(6):
+            E += e[a] * e[a]
+        it = 0
+    else:
+        E = _evaluate(K, q, Td, sw, T, Z, P, J, e, err)
+        it = 1
     while True:
         if err[0] <= tol_pos and err[1] <= tol_rot:
             return 0, E, it
@@ -344,28 +386,6 @@ def _descend(K, lim, opt, Td, q, err, work, tol_pos, tol_rot, max_iter):
                 return 1, E, it
         else:
             lam *= lam_up
-
-
-@njit(cache=True)
-def _polish(K, lim, opt, Td, q, err, work):
-    """Drive a converged ``q`` to the polish tolerances; stops when no step improves ``E``."""
-    ppos, prot = opt[O_POLISH_POS], opt[O_POLISH_ROT]
-    best_q = q.copy()
-    best = (err[0], err[1])
-    best_key = max(err[0] / ppos, err[1] / prot)  # the errors in units of their targets
-    it = 0
-    for _ in range(int(opt[O_POLISH_ITER])):
-        status, E, k = _descend(K, lim, opt, Td, q, err, work, ppos, prot, 3)
-        it += k
-        key = max(err[0] / ppos, err[1] / prot)
-        if key < best_key:
-            best_q[:] = q
-            best, best_key = (err[0], err[1]), key
-        if status == 0 or status == 1:
-            break
-    q[:] = best_q
-    err[0], err[1] = best[0], best[1]
-    return it
 
 
 @njit(cache=True)
@@ -408,7 +428,7 @@ def _solve_one(K, lim, opt, Td, seed, x0, sols, sol_err, best_q, stats):
     deadline = opt[O_DEADLINE]
     timed = deadline < np.inf
     rev = K[8]
-    work = (np.empty((4, 4)), np.empty((n, 3)), np.empty((n, 3)), np.empty((6, n)), np.empty(6),
+    work = (np.zeros((3, 4, 4)), np.empty((n, 3)), np.empty((n, 3)), np.empty((6, n)), np.empty(6),
             np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty((6, n)), np.empty(6), np.empty(2))
     T, Z, P = work[0], work[1], work[2]
     state = np.empty(1, dtype=np.uint64)
@@ -430,12 +450,10 @@ def _solve_one(K, lim, opt, Td, seed, x0, sols, sol_err, best_q, stats):
             for i in range(n):
                 cand[j, i] = slo[i] + _next(state) * sspan[i]
         m = keep
-        if screen > keep:
+        if screen > 0:
             for j in range(group):
                 score[j] = _screen_error(K, cand[j], Td, w, T, Z, P)
             order = np.argsort(score)
-        else:
-            m = group
         for r in range(m):
             if starts >= max_starts:
                 break
@@ -452,7 +470,6 @@ def _solve_one(K, lim, opt, Td, seed, x0, sols, sol_err, best_q, stats):
                 best_E = E
                 best_q[:] = q
             if status == 0:
-                iters += _polish(K, lim, opt, Td, q, err, work)
                 new = True
                 for s in range(n_sol):
                     if _same(q, sols[s], rev):
@@ -529,6 +546,65 @@ def solve_one(K, lim, opt, Td, seed, x0, max_solutions):
     return sols[:s].copy(), sol_err[:s].copy(), best, st
 
 
+@njit(cache=True)
+def solve_first(K, lim, opt, Td, seed, canon):
+    """The default single solve in one call (the per-call cost is the floor here).
+
+    Returns ``(n + 7,)``: the solution (or closest pose) with revolute angles replaced by
+    their ``[-pi, pi)`` representative where ``canon`` and that is inside the limits, then its
+    position and angle errors (nan if nothing converged), starts, iterations, stop reason,
+    inside the limits (1/0), and 1 if ``Td`` was a rigid transform to 1e-12 (else 0 and no
+    solve: the caller validates it the slow way).
+    """
+    lower, upper = lim[0], lim[1]
+    rev = K[8]
+    n = lower.shape[0]
+    out = np.full(n + 7, np.nan)
+    if not _rigid(Td):
+        out[n + 6] = 0.0
+        return out
+    out[n + 6] = 1.0
+    sols = np.empty((1, n))
+    sol_err = np.empty((1, 2))
+    best = np.empty(n)
+    st = np.empty(5)
+    _solve_one(K, lim, opt, Td, seed, np.full(n, np.nan), sols, sol_err, best, st)
+    q = out[:n]
+    if st[0] > 0:
+        q[:] = sols[0]
+        out[n], out[n + 1] = sol_err[0, 0], sol_err[0, 1]
+    else:
+        q[:] = best
+    inside = 1.0
+    for i in range(n):
+        if canon and rev[i]:
+            w = ((q[i] + math.pi) % (2.0 * math.pi)) - math.pi
+            if lower[i] <= w <= upper[i]:
+                q[i] = w
+        if not (lower[i] <= q[i] <= upper[i]):
+            inside = 0.0
+    out[n + 2], out[n + 3], out[n + 4], out[n + 5] = st[1], st[2], st[3], inside
+    return out
+
+
+@njit(cache=True)
+def _rigid(T):
+    for a in range(4):
+        for b in range(4):
+            if not np.isfinite(T[a, b]):
+                return False
+    if T[3, 0] != 0.0 or T[3, 1] != 0.0 or T[3, 2] != 0.0 or T[3, 3] != 1.0:
+        return False
+    for a in range(3):
+        for b in range(3):
+            d = T[0, a] * T[0, b] + T[1, a] * T[1, b] + T[2, a] * T[2, b] - (1.0 if a == b else 0.0)
+            if abs(d) > 1e-12:
+                return False
+    det = (T[0, 0] * (T[1, 1] * T[2, 2] - T[1, 2] * T[2, 1]) - T[0, 1] * (T[1, 0] * T[2, 2] - T[1, 2] * T[2, 0])
+           + T[0, 2] * (T[1, 0] * T[2, 1] - T[1, 1] * T[2, 0]))
+    return det > 0.0
+
+
 # ------------------------------------------------------------------------ the Python side
 @dataclass
 class Outcome:
@@ -588,7 +664,7 @@ class CompiledLM:
         Errors (m and rad) to which a converged start is driven.
     """
 
-    def __init__(self, arm: Arm, *, keep: int = 2, screen: int = 16, max_iter: int = 20, w_rot: float = 0.2,
+    def __init__(self, arm: Arm, *, keep: int = 4, screen: int = 8, max_iter: int = 15, w_rot: float = 0.2,
                  release_limits: bool = False, lam0: float = 0.05, lam_down: float = 0.25, lam_up: float = 8.0,
                  mu_floor: float = 1e-6, mu_max: float = 1e4, fail_repeat: int = 10, fail_rtol: float = 0.01,
                  patience: int = 32, polish: float = 1e-10):
@@ -617,7 +693,7 @@ class CompiledLM:
         opt[[O_W, O_LAM0, O_LAM_DOWN, O_LAM_UP, O_FLOOR, O_MU_MAX, O_MAX_ITER, O_SCREEN, O_KEEP]] = (
             w_rot, lam0, lam_down, lam_up, mu_floor, mu_max, max_iter, screen, keep)
         opt[[O_FAIL_REPEAT, O_FAIL_RTOL, O_PATIENCE, O_POLISH_POS, O_POLISH_ROT, O_POLISH_ITER]] = (
-            fail_repeat, fail_rtol, patience, polish, polish, 8)
+            fail_repeat, fail_rtol, patience, polish, polish, 6)
         self._opt = opt
 
     @property
@@ -667,6 +743,16 @@ class CompiledLM:
         out.evaluations = out.iterations + (out.starts // max(self.keep, 1)) * (
             self.screen if self.screen > self.keep and not all_solutions else 0)
         return out
+
+    def first(self, Td: np.ndarray, seed: SeedLike, opt: np.ndarray, canon: bool) -> np.ndarray:
+        """:func:`solve_first` for a pose array ``Td (4, 4)`` and a prepared option vector."""
+        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0:
+            word = np.uint64(int(seed) % 2**64)
+        else:
+            word = seed_words(seed, 1)[0]
+        if not (Td.dtype == np.float64 and Td.flags.c_contiguous):
+            Td = np.ascontiguousarray(Td, dtype=float)
+        return solve_first(self.K, self.lim, opt, Td, word, canon)
 
     def solve_many(self, Td: np.ndarray, seed: SeedLike, *, tol_pos: float = 1e-6, tol_rot: float = 1e-6,
                    max_starts: int = 400) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

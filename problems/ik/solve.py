@@ -23,7 +23,7 @@ from optframe.seeding import SeedLike, make_rng
 
 from .arm import TWO_PI, Arm, wrap_angle
 from .catalog import get_robot
-from .engine import STALL_RULE, CompiledLM
+from .engine import STALL_RULE, CompiledLM, Outcome
 from .objective import TOL_POS, TOL_ROT, IKProblem
 from .targets import Target, as_target, rotation_angle
 
@@ -138,8 +138,8 @@ class IKSolver:
     """
 
     def __init__(self, arm: Arm | str, *, release_limits: bool = False, tol_pos: float = TOL_POS,
-                 tol_rot: float = TOL_ROT, restarts: int = DEFAULT_STARTS, batch: int = 2, screen: int = 16,
-                 max_iter: int = 20, w_rot: float = 0.2, patience: int = 32, fail_repeat: int = 10,
+                 tol_rot: float = TOL_ROT, restarts: int = DEFAULT_STARTS, batch: int = 4, screen: int = 8,
+                 max_iter: int = 15, w_rot: float = 0.2, patience: int = 32, fail_repeat: int = 10,
                  position_only: bool = False):
         self.arm = get_robot(arm)
         self.release_limits = bool(release_limits)
@@ -162,11 +162,17 @@ class IKSolver:
         self.lower, self.upper = self.engine.lower, self.engine.upper
         # Some revolute joint spans more than a turn (or wraps): results get canonical angles.
         self._wide = bool(np.any(self.arm.revolute & ~(self.upper - self.lower < TWO_PI)))
+        self._opt_first = self.engine.options(tol_pos=self.tol_pos, tol_rot=self.tol_rot, max_starts=self.restarts)
 
     def solve(self, target: Any, *, seed: SeedLike = None, all_solutions: bool = False, x0: Any = None,
               max_time: float | None = None) -> IKResult:
         """Solve one target (see :func:`solve_ik`)."""
         t0 = time.perf_counter()
+        if (type(target) is np.ndarray and target.shape == (4, 4) and not all_solutions and x0 is None
+                and max_time is None):
+            res = self._solve_fast(target, seed, t0)
+            if res is not None:
+                return res
         target = as_target(target, self.arm)
         if all_solutions:
             check_finite_solutions(self.arm, self.position_only)
@@ -176,6 +182,32 @@ class IKSolver:
         if out.solutions:
             return self._solved(target, out, t0)
         return self._result(target, [], out.best_q, out, t0, "auto")
+
+    def _solve_fast(self, T: np.ndarray, seed: SeedLike, t0: float) -> IKResult | None:
+        """The default single solve of a pose array in one kernel call (the engine's own
+        errors of the configuration, its FK tested against the arm's); None when ``T`` is
+        not an exact rigid transform (then validated, and projected or refused, the slow way)."""
+        out = self.engine.first(T, seed, self._opt_first, self._wide)
+        n = self.arm.n
+        if out[n + 6] == 0.0:
+            return None
+        q = out[:n]
+        pos, rot, inside = float(out[n]), float(out[n + 1]), bool(out[n + 5])
+        target = Target(T.copy())
+        if math.isnan(pos):  # nothing converged: the closest pose, judged by the numpy FK
+            stats = Outcome(starts=int(out[n + 2]), iterations=int(out[n + 3]), reason=int(out[n + 4]))
+            stats.evaluations = stats.iterations
+            return self._result(target, [], q, stats, t0, "auto")
+        physical = bool(within_arm_limits(self.arm, q)[0]) if self.release_limits else inside
+        success = pos <= self.tol_pos and rot <= self.tol_rot and inside
+        sol = IKSolution(q, pos, rot, inside, physical, success)
+        return IKResult(
+            success=success, q=q, position_error=pos, rotation_error=rot, inside_limits=inside,
+            message="solved" if success else "converged outside the limits", method="auto",
+            time=time.perf_counter() - t0, starts=int(out[n + 2]), iterations=int(out[n + 3]),
+            evaluations=int(out[n + 3]), arm=self.arm.name, target=target, tol_pos=self.tol_pos,
+            tol_rot=self.tol_rot, solutions=[sol] if success else [], best=sol,
+        )
 
     def _solved(self, target: Target, out: Any, t0: float) -> IKResult:
         """The result of a converged single solve, from the engine's own errors of the
@@ -290,8 +322,10 @@ _solvers: weakref.WeakKeyDictionary[Arm, dict[tuple, IKSolver]] = weakref.WeakKe
 
 def _solver(arm: Arm, **options: Any) -> IKSolver:
     """A cached :class:`IKSolver` for ``arm`` and these options (saves the setup per call)."""
-    per_arm = _solvers.setdefault(arm, {})
-    key = tuple(sorted(options.items()))
+    per_arm = _solvers.get(arm)
+    if per_arm is None:
+        per_arm = _solvers.setdefault(arm, {})
+    key = tuple(options.items())  # (always passed in the same order)
     if key not in per_arm:
         per_arm[key] = IKSolver(arm, **options)
     return per_arm[key]
