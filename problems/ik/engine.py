@@ -44,10 +44,12 @@ Fast failure (the stall rule)
 All solutions (the saturation rule)
     Every converged start is polished and recorded if new (revolute differences wrapped, at
     most ``DEDUP_TOL`` apart is the same solution). The search stops when the arm's known
-    solution count is reached, or after ``patience`` consecutive converged starts found no new
-    solution. If a missing solution's basin attracts a fraction ``f`` of the converging
-    starts, the chance it is missed when the rule fires is at most ``(1 - f)^patience``: for
-    the default ``patience = 32``, under 3.5 % at ``f = 0.1`` and under 0.01 % at ``f = 0.25``.
+    solution count is reached, or after ``patience`` consecutive starts (converged or not)
+    found no new solution. If a missing solution is reached by a fraction ``f`` of all starts,
+    the chance it is missed when the rule fires is ``(1 - f)^patience``: for the default
+    ``patience = 48``, under 0.6 % at ``f = 0.1`` and 8.5 % at ``f = 0.05``. (A solution
+    reached by fewer than 1 start in 20, e.g. one pinned against a joint limit, can be
+    missed; raise ``patience`` for more confidence.)
 
 Random numbers
     Each solve draws from its own splitmix64 stream seeded by one 64-bit word, so a result is
@@ -488,10 +490,9 @@ def _solve_one(K, lim, opt, Td, seed, x0, sols, sol_err, best_q, stats):
                 if max_sol > 0 and n_sol >= max_sol:
                     reason = COUNT_REACHED
                     break
-                if since_new >= patience:
-                    reason = SATURATED
-                    break
-            elif n_sol == 0 and fail_repeat > 0:
+            elif n_sol > 0:
+                since_new += 1  # (the saturation rule counts every start after the last new solution)
+            elif fail_repeat > 0:
                 # The stall rule: failed starts ending again and again at the lowest residual.
                 if E < stall_E * (1.0 - fail_rtol):
                     stall_E, stall_count = E, 1
@@ -500,6 +501,9 @@ def _solve_one(K, lim, opt, Td, seed, x0, sols, sol_err, best_q, stats):
                 if stall_count >= fail_repeat:
                     reason = STALL_RULE
                     break
+            if find_all and n_sol > 0 and since_new >= patience:
+                reason = SATURATED
+                break
             if timed and _now() > deadline:
                 reason = TIMED_OUT
                 break
@@ -626,6 +630,14 @@ class Outcome:
         return self.reason == TIMED_OUT
 
 
+def _kernel_array(a: np.ndarray) -> np.ndarray:
+    """A writable C-contiguous float64 array (a read-only one, such as ``Target.T``, is another
+    numba type: a second compilation of every kernel)."""
+    if a.dtype == np.float64 and a.flags.c_contiguous and a.flags.writeable:
+        return a
+    return np.array(a, dtype=np.float64, order="C")
+
+
 def seed_words(seed: SeedLike, k: int) -> np.ndarray:
     """``k`` 64-bit stream seeds: from an integer directly for one solve (cheap), from its
     ``SeedSequence`` for a batch (one word per target), or drawn from a ``Generator``."""
@@ -667,7 +679,7 @@ class CompiledLM:
     def __init__(self, arm: Arm, *, keep: int = 4, screen: int = 8, max_iter: int = 15, w_rot: float = 0.2,
                  release_limits: bool = False, lam0: float = 0.05, lam_down: float = 0.25, lam_up: float = 8.0,
                  mu_floor: float = 1e-6, mu_max: float = 1e4, fail_repeat: int = 10, fail_rtol: float = 0.01,
-                 patience: int = 32, polish: float = 1e-10):
+                 patience: int = 48, polish: float = 1e-10):
         if keep < 1 or max_iter < 1:
             raise ValueError(f"keep and max_iter must be positive, got keep={keep!r}, max_iter={max_iter!r}")
         if not (w_rot >= 0 and math.isfinite(w_rot)):  # 0: position only
@@ -736,7 +748,7 @@ class CompiledLM:
                            max_solutions=max_solutions, deadline=deadline,
                            screen=0 if all_solutions else None)  # diverse starts find more basins
         cap = (max_solutions or 64) if all_solutions else 1
-        sols, errs, best, st = solve_one(self.K, self.lim, opt, np.ascontiguousarray(Td, dtype=float),
+        sols, errs, best, st = solve_one(self.K, self.lim, opt, _kernel_array(Td),
                                          seed_words(seed, 1)[0], self._x0(x0), cap)
         out = Outcome(solutions=list(sols), errors=[(float(a), float(b)) for a, b in errs], best_q=best,
                       best_E=float(st[4]), starts=int(st[1]), iterations=int(st[2]), reason=int(st[3]))
@@ -750,9 +762,7 @@ class CompiledLM:
             word = np.uint64(int(seed) % 2**64)
         else:
             word = seed_words(seed, 1)[0]
-        if not (Td.dtype == np.float64 and Td.flags.c_contiguous):
-            Td = np.ascontiguousarray(Td, dtype=float)
-        return solve_first(self.K, self.lim, opt, Td, word, canon)
+        return solve_first(self.K, self.lim, opt, _kernel_array(Td), word, canon)
 
     def solve_many(self, Td: np.ndarray, seed: SeedLike, *, tol_pos: float = 1e-6, tol_rot: float = 1e-6,
                    max_starts: int = 400) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -761,6 +771,6 @@ class CompiledLM:
         k = Td.shape[0]
         opt = self.options(tol_pos=tol_pos, tol_rot=tol_rot, max_starts=max_starts)
         Q, errs, stats = np.empty((k, self.n)), np.empty((k, 2)), np.empty((k, 5))
-        solve_many(self.K, self.lim, opt, np.ascontiguousarray(Td, dtype=float), seed_words(seed, k),
+        solve_many(self.K, self.lim, opt, _kernel_array(Td), seed_words(seed, k),
                    np.full((k, self.n), np.nan), Q, errs, stats)
         return Q, errs, stats

@@ -131,7 +131,7 @@ class IKSolver:
         Reach the target position with any orientation (``w_rot = 0``, no angle tolerance).
     patience : int
         The saturation rule of an all-solutions search (see :mod:`.engine`): stop after this
-        many consecutive converged starts without a new solution.
+        many consecutive starts without a new solution.
     fail_repeat : int
         The stall rule (see :mod:`.engine`): stop as unreachable once this many stalled starts
         ended at the lowest residual (0: run every start).
@@ -139,7 +139,7 @@ class IKSolver:
 
     def __init__(self, arm: Arm | str, *, release_limits: bool = False, tol_pos: float = TOL_POS,
                  tol_rot: float = TOL_ROT, restarts: int = DEFAULT_STARTS, batch: int = 4, screen: int = 8,
-                 max_iter: int = 15, w_rot: float = 0.2, patience: int = 32, fail_repeat: int = 10,
+                 max_iter: int = 15, w_rot: float = 0.2, patience: int = 48, fail_repeat: int = 10,
                  position_only: bool = False):
         self.arm = get_robot(arm)
         self.release_limits = bool(release_limits)
