@@ -132,9 +132,15 @@ def test_all_solutions_match_the_closed_form_count():
         free = solve_ik(arm, T, seed=k, all_solutions=True, release_limits=True)
         assert len(free.solutions) == 8, (k, free.message)
         assert all(s.position_error < 1e-9 and s.rotation_error < 1e-9 for s in free.solutions)
-        on = solve_ik(arm, T, seed=k, all_solutions=True)
+        on = solve_ik(arm, T, seed=100 + k, all_solutions=True)  # another run than the reference
         expected = sum(bool(s.within_arm_limits) for s in free.solutions)
         assert len(on.solutions) == expected, (k, len(on.solutions), expected)
+        assert all(arm.within_limits(s.q) for s in on.solutions)
+        # Nothing missed by the released-then-filtered search: the saturation rule with the limits
+        # on (no known count) finds no solution it lacks.
+        sat = solve_ik(arm.replace(max_solutions=None), T, seed=k, all_solutions=True)
+        for s in sat.solutions:
+            assert any(np.abs(wrap_angle(s.q - o.q)).max() < 1e-4 for o in on.solutions)
 
 
 def test_all_solutions_stop_by_saturation_when_the_count_is_unknown():
@@ -202,3 +208,28 @@ def test_released_limits_wrap_revolute_joints():
     T = arm.fk(np.radians(PUMA_JOINTS_DEG))
     res = solve_ik(arm, T, seed=0, release_limits=True)
     assert res.success and np.all(np.abs(wrap_angle(res.q) - res.q) < 1e-12)
+
+
+@pytest.mark.parametrize("name", ["puma560", "ur5"])
+def test_analytic_method_rechecked_by_fk(name):
+    pytest.importorskip("eaik", reason="EAIK is optional: pip install 'optframe[ik]'")
+    arm = get_robot(name)
+    for k, q in enumerate(arm.random_configurations(np.random.default_rng(12), 4)):
+        T = arm.fk(q)
+        res = solve_ik(arm, T, method="analytic", release_limits=True)
+        assert res.success and res.method == "analytic"
+        assert 1 <= len(res.solutions) <= 8, (k, res.message)  # (some poses have 4 real solutions)
+        for s in res.solutions:
+            assert s.position_error <= 1e-6 and s.rotation_error <= 1e-6
+        free = solve_ik(arm, T, seed=k, all_solutions=True, release_limits=True)
+        assert len(free.solutions) == len(res.solutions), k  # the numerical search finds them all
+        for s in free.solutions:  # and every one of them is one of the closed form's
+            assert any(np.abs(wrap_angle(s.q - o.q)).max() < 1e-4 for o in res.solutions)
+        on = solve_ik(arm, T, method="analytic")
+        assert all(arm.within_limits(s.q) for s in on.solutions)
+
+
+def test_analytic_method_refuses_arms_it_cannot_solve():
+    pytest.importorskip("eaik", reason="EAIK is optional: pip install 'optframe[ik]'")
+    with pytest.raises(ValueError, match="standard-DH arm of revolute joints; stanford is RRPRRR"):
+        solve_ik("stanford", np.eye(4), method="analytic")

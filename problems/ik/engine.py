@@ -47,9 +47,12 @@ All solutions (the saturation rule)
     solution count is reached, or after ``patience`` consecutive starts (converged or not)
     found no new solution. If a missing solution is reached by a fraction ``f`` of all starts,
     the chance it is missed when the rule fires is ``(1 - f)^patience``: for the default
-    ``patience = 48``, under 0.6 % at ``f = 0.1`` and 8.5 % at ``f = 0.05``. (A solution
-    reached by fewer than 1 start in 20, e.g. one pinned against a joint limit, can be
-    missed; raise ``patience`` for more confidence.)
+    ``patience = 200``, 1.8 % at ``f = 0.02`` and under 0.004 % at ``f = 0.05``. (48 missed
+    3 of the 218 closed-form solutions of 30 random UR5 poses; 200 missed none, and the
+    median time is unchanged, as most searches end at the known count.) With the limits on
+    and a known count, the released arm is searched and its solutions moved by whole turns
+    into the limits (those that cannot be are outside them), so no start is spent against a
+    limit.
 
 Random numbers
     Each solve draws from its own splitmix64 stream seeded by one 64-bit word, so a result is
@@ -679,7 +682,7 @@ class CompiledLM:
     def __init__(self, arm: Arm, *, keep: int = 4, screen: int = 8, max_iter: int = 15, w_rot: float = 0.2,
                  release_limits: bool = False, lam0: float = 0.05, lam_down: float = 0.25, lam_up: float = 8.0,
                  mu_floor: float = 1e-6, mu_max: float = 1e4, fail_repeat: int = 10, fail_rtol: float = 0.01,
-                 patience: int = 48, polish: float = 1e-10):
+                 patience: int = 200, polish: float = 1e-10):
         if keep < 1 or max_iter < 1:
             raise ValueError(f"keep and max_iter must be positive, got keep={keep!r}, max_iter={max_iter!r}")
         if not (w_rot >= 0 and math.isfinite(w_rot)):  # 0: position only

@@ -139,7 +139,7 @@ class IKSolver:
 
     def __init__(self, arm: Arm | str, *, release_limits: bool = False, tol_pos: float = TOL_POS,
                  tol_rot: float = TOL_ROT, restarts: int = DEFAULT_STARTS, batch: int = 4, screen: int = 8,
-                 max_iter: int = 15, w_rot: float = 0.2, patience: int = 48, fail_repeat: int = 10,
+                 max_iter: int = 15, w_rot: float = 0.2, patience: int = 200, fail_repeat: int = 10,
                  position_only: bool = False):
         self.arm = get_robot(arm)
         self.release_limits = bool(release_limits)
@@ -162,6 +162,7 @@ class IKSolver:
         self.lower, self.upper = self.engine.lower, self.engine.upper
         # Some revolute joint spans more than a turn (or wraps): results get canonical angles.
         self._wide = bool(np.any(self.arm.revolute & ~(self.upper - self.lower < TWO_PI)))
+        self._released: CompiledLM | None = None
         self._opt_first = self.engine.options(tol_pos=self.tol_pos, tol_rot=self.tol_rot, max_starts=self.restarts)
 
     def solve(self, target: Any, *, seed: SeedLike = None, all_solutions: bool = False, x0: Any = None,
@@ -232,9 +233,23 @@ class IKSolver:
         """Every distinct solution, stopped by the arm's known count, the saturation rule or
         the start budget (see :mod:`.engine`)."""
         limit = None if self.position_only else self.arm.max_solutions  # (the catalog's count is for full poses)
-        out = self.engine.solve(target.T, seed, tol_pos=self.tol_pos, tol_rot=self.tol_rot, max_starts=self.restarts,
-                                all_solutions=True, max_solutions=limit, x0=x0, max_time=max_time)
+        engine = self.engine
+        if limit is not None and not self.release_limits:
+            # The solutions inside the limits are those of the released arm that have a
+            # representative (q + 2 pi k) inside them: the released search, which stops at
+            # the known count, finds them all without starts wasted against the limits.
+            if self._released is None:
+                e = self.engine
+                self._released = CompiledLM(self.arm, keep=e.keep, screen=e.screen, max_iter=e.max_iter,
+                                            w_rot=e.w_rot, release_limits=True, polish=POLISH_TOL)
+            engine = self._released
+        out = engine.solve(target.T, seed, tol_pos=self.tol_pos, tol_rot=self.tol_rot, max_starts=self.restarts,
+                           all_solutions=True, max_solutions=limit, x0=x0, max_time=max_time)
         found = out.solutions
+        if engine is not self.engine:
+            found = [r for r in (into_limits(self.arm, q, self.lower, self.upper) for q in found) if r is not None]
+            if out.best_q is not None:
+                out.best_q = into_limits(self.arm, out.best_q, self.lower, self.upper, clip=True)
         best = found[0] if found else out.best_q
         return self._result(target, found, best, out, t0, "auto")
 
@@ -296,6 +311,25 @@ def canonical(arm: Arm, X: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> 
     W = arm.wrap(X)
     keep = arm.revolute & (W >= lower) & (W <= upper)
     return np.where(keep, W, X)
+
+
+def into_limits(arm: Arm, q: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+                clip: bool = False) -> np.ndarray | None:
+    """``q`` with each revolute angle moved by whole turns into ``[lower, upper]``; None if
+    some joint has no such representative (``clip``: clipped to the limits instead)."""
+    q = np.array(q, dtype=float)
+    for i in range(arm.n):
+        if lower[i] <= q[i] <= upper[i]:
+            continue
+        if arm.revolute[i] and math.isfinite(lower[i]):
+            v = q[i] + TWO_PI * math.ceil((lower[i] - q[i]) / TWO_PI)
+            if v <= upper[i]:
+                q[i] = v
+                continue
+        if not clip:
+            return None
+        q[i] = min(max(q[i], lower[i]), upper[i])
+    return q
 
 
 def same_solution(arm: Arm, a: np.ndarray, b: np.ndarray, tol: float = DEDUP_TOL) -> bool:
@@ -361,7 +395,9 @@ def solve_ik(
         then an :class:`IKBatchResult`).
     method : str
         ``"auto"`` (default): the compiled multi-start Levenberg-Marquardt of
-        :mod:`~optframe.problems.ik.engine`. Any other value is an optframe spec (``"lm"``,
+        :mod:`~optframe.problems.ik.engine`. ``"analytic"``: every closed-form solution from
+        EAIK (optional ``[ik]`` extra; standard-DH revolute arms it decomposes, e.g. PUMA 560,
+        UR5), each re-checked by the arm's FK (see :mod:`.analytic`). Any other value is an optframe spec (``"lm"``,
         ``"em>lm"``, ``"em-mdfp-ik"``, ``"ccd"``, ...) run on an
         :class:`~optframe.problems.ik.objective.IKProblem` through the evaluator, restarted from
         new random points (local first stage) or new seeds (global first stage).
@@ -416,6 +452,8 @@ def solve_ik(
                              "without all_solutions, x0 or max_time")
         return solve_ik_batch(arm, target, seed=seed, tol_pos=tol_pos, tol_rot=tol_rot, restarts=restarts,
                               release_limits=release_limits, position_only=position_only)
+    if method == "analytic":
+        return _solve_analytic(arm, target, tol_pos, tol_rot, release_limits)
     if all_solutions:
         check_finite_solutions(arm, position_only)
     if method == DEFAULT_METHOD:
@@ -425,6 +463,26 @@ def solve_ik(
     return _solve_with_chain(arm, target, method, seed, tol_pos, tol_rot,
                              DEFAULT_CHAIN_RESTARTS if restarts is None else int(restarts), all_solutions,
                              release_limits, x0, max_time, max_evals, orientation, position, w_rot, position_only)
+
+
+def _solve_analytic(arm: Arm, target: Any, tol_pos: float, tol_rot: float, release_limits: bool) -> IKResult:
+    """``method="analytic"``: EAIK's candidates, each judged by the arm's FK (its own
+    least-squares flag is not trusted), moved into the limits unless they are released."""
+    from .analytic import analytic_solutions
+
+    t0 = time.perf_counter()
+    target = as_target(target, arm)
+    solver = IKSolver(arm, release_limits=release_limits, tol_pos=tol_pos, tol_rot=tol_rot)
+    Q = analytic_solutions(arm, target.T)
+    found: list[np.ndarray] = []
+    for q in Q:
+        q = q if release_limits else into_limits(arm, q, solver.lower, solver.upper)
+        if q is not None and not any(same_solution(arm, q, o) for o in found):
+            found.append(q)
+    checked = [s.q for s in solver.describe(target, found) if s.success]
+    closest = found[0] if found else (Q[0] if len(Q) else None)
+    stats = _ChainStats(starts=1, iterations=0, evaluations=len(Q))
+    return solver._result(target, checked, checked[0] if checked else closest, stats, t0, "analytic")
 
 
 #: Largest number of starts or chain runs one solve accepts (beyond it a typo is likelier).

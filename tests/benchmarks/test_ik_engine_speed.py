@@ -107,6 +107,20 @@ def _all_solution_poses(k: int) -> list[np.ndarray]:
     return [arm.fk(np.radians(PUMA_JOINTS_DEG))] + list(reachable(arm, k, seed=4))
 
 
+def reference_solutions(arm, T, i: int, released: bool) -> list[np.ndarray]:
+    try:
+        res = [solve_ik(arm, T, method="analytic", release_limits=released)]
+    except ImportError:
+        res = [solve_ik(arm, T, seed=1000 * k + i, all_solutions=True, release_limits=True) for k in (1, 2, 3)]
+    found: list[np.ndarray] = []
+    for r in res:
+        for s in r.solutions:
+            if (released or s.within_arm_limits) and not any(
+                    np.abs(np.mod(s.q - o + np.pi, 2 * np.pi) - np.pi).max() < 1e-6 for o in found):
+                found.append(s.q)
+    return found
+
+
 @pytest.mark.parametrize("released", [False, True], ids=["limits", "released"])
 def test_all_solutions(benchmark, released):
     arm = get_robot("puma560")
@@ -122,14 +136,13 @@ def test_all_solutions(benchmark, released):
             counts.append(r)
 
     benchmark.pedantic(run, rounds=1, iterations=1)
-    # Every solution: the released search must give the closed-form count (8), and the search
-    # with limits those of a released search (with more starts) that lie inside the limits.
+    # Every solution: the closed form's (EAIK, each re-checked by FK) when it is installed, else
+    # the union of three released searches with other seeds; with limits, those inside them.
     for i, (T, r) in enumerate(zip(poses, counts)):
-        if released:
-            assert len(r.solutions) == 8, (i, r.message)
-        else:
-            ref = solve_ik(arm, T, seed=1000 + i, all_solutions=True, release_limits=True)
-            assert len(r.solutions) == sum(s.within_arm_limits for s in ref.solutions), (i, r.message)
+        ref = reference_solutions(arm, T, i, released)
+        assert len(r.solutions) == len(ref), (i, r.message, len(ref))
+        for s in r.solutions:
+            assert any(np.abs(np.mod(s.q - o + np.pi, 2 * np.pi) - np.pi).max() < 1e-4 for o in ref)
         assert all(s.position_error <= 1e-9 and s.rotation_error <= 1e-9 for s in r.solutions)
     med = statistics.median(times)
     report(benchmark, released=released, poses=len(poses), median_ms=med * 1e3, max_ms=max(times) * 1e3)
