@@ -761,7 +761,9 @@ class CompiledLM:
 
     def first(self, Td: np.ndarray, seed: SeedLike, opt: np.ndarray, canon: bool) -> np.ndarray:
         """:func:`solve_first` for a pose array ``Td (4, 4)`` and a prepared option vector."""
-        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0:
+        if type(seed) is int and 0 <= seed < 2**64:
+            word = np.uint64(seed)
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0:
             word = np.uint64(int(seed) % 2**64)
         else:
             word = seed_words(seed, 1)[0]

@@ -354,6 +354,11 @@ def within_arm_limits(arm: Arm, X: np.ndarray, tol: float = 1e-9) -> np.ndarray:
 _solvers: weakref.WeakKeyDictionary[Arm, dict[tuple, IKSolver]] = weakref.WeakKeyDictionary()
 
 
+#: The solver-cache keys of solve_ik's default options (what ``_solver`` builds for them).
+_DEFAULT_KEYS = {r: (("release_limits", r), ("tol_pos", TOL_POS), ("tol_rot", TOL_ROT), ("restarts", DEFAULT_STARTS),
+                     ("position_only", False)) for r in (False, True)}
+
+
 def _solver(arm: Arm, **options: Any) -> IKSolver:
     """A cached :class:`IKSolver` for ``arm`` and these options (saves the setup per call)."""
     per_arm = _solvers.get(arm)
@@ -435,6 +440,17 @@ def solve_ik(
         For a tolerance, count or time that is not finite and positive (named in the message),
         and for ``all_solutions`` on a redundant arm.
     """
+    if (type(target) is np.ndarray and target.shape == (4, 4) and method == DEFAULT_METHOD and restarts is None
+            and tol_pos == TOL_POS and tol_rot == TOL_ROT and not (all_solutions or position_only)
+            and max_time is None and x0 is None and max_evals == 20_000 and isinstance(arm, Arm)):
+        # The common call (one pose array, default options): straight to the cached solver,
+        # whose options are the validated defaults (the per-call cost is the floor here).
+        per_arm = _solvers.get(arm)
+        solver = None if per_arm is None else per_arm.get(_DEFAULT_KEYS[bool(release_limits)])
+        if solver is not None:
+            res = solver._solve_fast(target, seed, time.perf_counter())
+            if res is not None:
+                return res
     arm = get_robot(arm)
     tol_pos = check_tolerance("tol_pos", tol_pos, "m")
     if position_only:
