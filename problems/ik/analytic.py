@@ -29,7 +29,7 @@ def eaik_robot(arm: Arm) -> Any:
     if arm in _robots:
         return _robots[arm]
     try:
-        from eaik.IK_DH import DhRobot
+        from eaik.IK_DH import DhRobot  # type: ignore[import-untyped]
     except ImportError:
         raise ImportError("method='analytic' needs EAIK: pip install 'optframe[ik]'") from None
     if arm.joints is None or arm.convention != "standard" or not arm.revolute.all():
@@ -54,6 +54,7 @@ def analytic_solutions(arm: Arm, T: np.ndarray) -> np.ndarray:
     """Every candidate EAIK returns for the pose ``T`` (4x4), as the arm's joint values
     ``(s, n)`` (unchecked: see :func:`optframe.problems.ik.solve.solve_ik`)."""
     bot = eaik_robot(arm)
+    assert arm.joints is not None  # (eaik_robot refuses arms without DH rows)
     offsets = np.array([j.theta for j in arm.joints])
     Tdh = np.linalg.solve(arm.base, T) @ np.linalg.inv(arm.tool)
     sol = bot.IK(np.ascontiguousarray(Tdh))

@@ -82,6 +82,7 @@ def run(args: argparse.Namespace) -> int:
     result = solve_ik(arm, target, method=args.method, seed=args.seed, tol_pos=args.tol_pos, tol_rot=args.tol_rot,
                       restarts=args.restarts, all_solutions=args.all, release_limits=args.release_limits,
                       orientation=args.orientation, position_only=args.position_only)
+    assert isinstance(result, IKResult)  # (one Target in, one result out)
     print(json.dumps(result_to_dict(result), indent=1) if args.json else result)
     if args.plot:
         from .plot import plot_solutions

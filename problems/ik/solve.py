@@ -388,7 +388,7 @@ def solve_ik(
     position: str = "squared",
     w_rot: float = 1.0,
     position_only: bool = False,
-) -> IKResult:
+) -> IKResult | IKBatchResult:
     """Solve the inverse kinematics of ``arm`` for ``target``.
 
     Parameters
