@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import optframe
+from optframe.extras import available
 from optframe.registry import algorithms
 
 from support import SHIFT, make_sphere
@@ -31,6 +32,10 @@ def _run(name: str, seed: int, *, with_gradient: bool = True, budget: int = BUDG
 
 @pytest.fixture(params=NAMES)
 def name(request):
+    # A plugin whose optional package (an extra, e.g. pycma for ``cma``) is missing is skipped.
+    missing = [m for m in getattr(algorithms.get(request.param), "requires", ()) if not available(m)]
+    if missing:
+        pytest.skip(f"{request.param} needs {', '.join(missing)}")
     return request.param
 
 

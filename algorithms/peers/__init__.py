@@ -31,6 +31,10 @@ NLopt (``nlopt:<key>``, module :mod:`.nlopt_plugins`)
     it), ``nlopt:ld_lbfgs``, ``nlopt:ld_slsqp``, ``nlopt:ln_bobyqa``, ``nlopt:ln_neldermead``,
     ``nlopt:ln_sbplx``.
 
+pycma (``cma``, ``cma:ipop``, ``cma:bipop``, module :mod:`.cma_es`, extra ``[cma]``)
+    CMA-ES with no, IPOP or BIPOP restarts; a global stage that hands its best point and last
+    generation on (``cma>bfgs``).
+
 Local peers (``role = "local"``) start from the best point handed over by the previous stage,
 so they compose with any global stage: ``em>scipy:lbfgsb``, ``scipy:de(polish=False)>nlopt:ln_bobyqa``.
 """
