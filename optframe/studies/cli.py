@@ -70,6 +70,8 @@ def _add_report(sub: Any) -> None:
                    help="table format (default: markdown on stdout)")
     p.add_argument("--output", "-o", default=None, help="write the table to this file (required for parquet)")
     p.add_argument("--plots", default=None, metavar="DIR", help="write PNG plots to DIR")
+    p.add_argument("--coco", default=None, metavar="DIR", help="write the BBOB runs in COCO's data format, one "
+                                                               "folder per algorithm (for python -m cocopp DIR/<alg>)")
     p.add_argument("--targets", type=float, nargs="+", default=None,
                    help="success tolerances on |f - f*| (default: the study's targets)")
     p.add_argument("--printed", action="store_true",
@@ -128,6 +130,14 @@ def cmd_report(args: argparse.Namespace) -> int:
         print(f"wrote {args.output}", file=sys.stderr)
     for path in rep.plots:
         print(f"wrote {path}", file=sys.stderr)
+    if args.coco:
+        from .coco import write_coco_from
+
+        folders = write_coco_from(args.source, args.coco, study=args.study, store=args.store)
+        for label, folder in folders.items():
+            print(f"wrote COCO data of {label!r} to {folder} (python -m cocopp {folder})", file=sys.stderr)
+        if not folders:
+            print(f"no BBOB runs to write to {args.coco}", file=sys.stderr)
     return 0
 
 

@@ -33,6 +33,12 @@ A study file looks like this::
     x0 = [0.5, 0.5, 0.5, 0.5, 0.5]       # problems only: a fixed start point (or population),
                                          # used instead of `start`
 
+A COCO-style suite is one problem entry: ``suite = { name = "bbob", functions = "1-24",
+dimensions = [2, 5, 10, 20], instances = "1-5" }`` expands to the 480 problems
+``bbob:f{function}(n={n}, instance={instance})`` labelled ``bbob-f{function}-{n}d-i{instance}``
+(tags and placeholders ``function``, ``n``, ``instance``); a dimension may be a table with names
+of its own, ``{ n = 5, max_evals = 5000 }``, for per-dimension settings.
+
 ``algorithms`` and ``problems`` may also be plain spec strings (the label is then the spec).
 A string value in ``stopping`` or ``tags`` that is exactly ``"{name}"`` takes the grid value
 with its type (``stopping = { target_gap = "{tol}" }``).
@@ -89,7 +95,8 @@ else:  # pragma: no cover - exercised on Python 3.10 only
 TOP_KEYS = ("name", "description", "seed", "repetitions", "targets", "plugins", "start", "start_points",
             "success_atol", "nonfinite", "stopping", "algorithms", "problems", "report")
 SUITE_KEYS = ("name", "description", "include")
-ENTRY_KEYS = ("label", "spec", "stopping", "tags", "grid", "x0", "problems")
+ENTRY_KEYS = ("label", "spec", "stopping", "tags", "grid", "x0", "problems", "suite")
+SUITE_KEYS_ENTRY = ("name", "functions", "dimensions", "instances")
 STOPPING_KEYS = ("max_evals", "max_iter", "gtol", "target", "target_gap", "max_time")
 DEFAULT_TARGETS = (1e-1, 1e-3, 1e-6)
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.\-]*\Z")
@@ -479,6 +486,10 @@ class _Validator:
         for k in item:
             if k not in ENTRY_KEYS:
                 self.fail(f"{key}.{k}", suggest(k, ENTRY_KEYS, "key"))
+        if "suite" in item:
+            item = self.suite_entry(key, item)
+            if item is None:
+                return []
         spec = item.get("spec")
         if not isinstance(spec, str) or not spec.strip():
             self.fail(f"{key}.spec", f"{spec!r}: a non-empty spec string is required")
@@ -509,6 +520,70 @@ class _Validator:
             out.append(Entry(expanded["label"], expanded["spec"], self.stopping(f"{where}.stopping", expanded["stopping"]),
                              all_tags, where, x0, expanded["problems"]))
         return out
+
+    def suite_entry(self, key: str, item: dict[str, Any]) -> dict[str, Any] | None:
+        """A COCO-style suite as one problem entry: functions x dimensions x instances.
+
+        ``suite = { name = "bbob", functions = "1-24", dimensions = [2, 5], instances = "1-5" }``
+        becomes the grid of ``<name>:f{function}(n={n}, instance={instance})`` problems, labelled
+        ``<name>-f{function}-{n}d-i{instance}``, with ``function``, ``n`` and ``instance`` as tags
+        (and placeholders). ``functions`` and ``instances`` are lists of integers or ``"a-b"``
+        ranges; ``dimensions`` lists integers, or tables with ``n`` and names of their own
+        (``{ n = 5, max_evals = 5000 }``) for per-dimension settings such as the budget.
+        """
+        where = f"{key}.suite"
+        suite = item["suite"]
+        if not isinstance(suite, dict):
+            self.fail(where, f"{suite!r} must be a table, e.g. suite = {{ name = \"bbob\", functions = \"1-24\", "
+                             "dimensions = [2, 5], instances = \"1-5\" }")
+            return None
+        for k in suite:
+            if k not in SUITE_KEYS_ENTRY:
+                self.fail(f"{where}.{k}", suggest(k, SUITE_KEYS_ENTRY, "key"))
+        if "spec" in item or "grid" in item:
+            self.fail(where, "a suite entry makes its own spec and grid: remove spec and grid")
+            return None
+        name = suite.get("name")
+        if not isinstance(name, str) or not _NAME.match(name):
+            self.fail(f"{where}.name", f"{name!r} must be a problem family name, e.g. \"bbob\"")
+            return None
+        axes = [self.id_list(f"{where}.{k}", suite.get(k), k[:-1]) for k in ("functions", "instances")]
+        dims = self.dimensions(f"{where}.dimensions", suite.get("dimensions"))
+        if None in axes or dims is None:
+            return None
+        return {**item, "spec": f"{name}:f{{function}}(n={{n}}, instance={{instance}})",
+                "label": item.get("label", f"{name}-f{{function}}-{{n}}d-i{{instance}}"),
+                "grid": {"function": axes[0], "n": dims, "instance": axes[1]}}
+
+    def id_list(self, key: str, value: Any, what: str) -> list[int] | None:
+        """Positive integers from a list (of integers and ``"a-b"`` ranges) or one range string."""
+        items = value if isinstance(value, list) else [value]
+        out: list[int] = []
+        for v in items:
+            m = re.fullmatch(r"\s*(\d+)\s*(?:-\s*(\d+)\s*)?", v) if isinstance(v, str) else None
+            a, b = (int(m.group(1)), int(m.group(2) or m.group(1))) if m else (0, 0)
+            if m and 1 <= a <= b:
+                out.extend(range(a, b + 1))
+            elif isinstance(v, int) and not isinstance(v, bool) and v >= 1:
+                out.append(v)
+            else:
+                self.fail(key, f"{v!r}: each {what} must be a positive integer or a range \"a-b\" (a <= b)")
+                return None
+        if not out or len(set(out)) != len(out):
+            self.fail(key, f"{value!r} must name each {what} once (and at least one)")
+            return None
+        return out
+
+    def dimensions(self, key: str, value: Any) -> list[Any] | None:
+        if isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+            if all(isinstance(v.get("n"), int) and v["n"] >= 1 for v in value) and len({tuple(v) for v in value}) == 1:
+                return [dict(v) for v in value]
+        elif isinstance(value, list) and value and all(isinstance(v, int) and not isinstance(v, bool) and v >= 1
+                                                        for v in value):
+            return [{"n": v} for v in value]
+        self.fail(key, f"{value!r} must be a list of dimensions, e.g. [2, 5, 10], or of tables that all set n "
+                       "and the same names, e.g. [{ n = 2, max_evals = 2000 }, { n = 5, max_evals = 5000 }]")
+        return None
 
     def only(self, key: str, value: Any) -> tuple[str, ...] | None:
         if value is None:

@@ -1,0 +1,184 @@
+"""A study's BBOB runs in COCO's data format, for ``cocopp`` (``optframe study report STORE --coco DIR``).
+
+One folder per algorithm, ``DIR/<label>/``, laid out as COCO's own ``bbob`` logger writes it
+(data format ``bbob-new2``, the one cocopp 2.x reads)::
+
+    bbobexp_f<F>.info              one block per dimension: the header line, a comment, and
+                                   the data file with "instance:evaluations|f - f_opt" per run
+    data_f<F>/bbobexp_f<F>_DIM<D>.dat    per run: a "%" header, then one line per improvement
+    data_f<F>/bbobexp_f<F>_DIM<D>.tdat   the same lines (the fixed-budget view)
+
+Each data line is ``evaluations 0 (best f - f_opt) best_f best_f``: the store's trace holds the
+best value at every improvement of the evaluator's best point with the evaluator's count, so
+the lines are exact (COCO's logger writes a subset of them: the first hit of each target
+``10^(k/5)``, which cocopp reads the same way), and the last line is the run's total count
+``nfev``. No evaluation is logged that the evaluator did not count, and the last line of each
+run equals its ``nfev``. x is not stored per improvement, so the x columns are left out
+(cocopp does not read them).
+
+A run is a BBOB run when its problem describes itself as ``suite = "bbob"`` (the ``bbob:``
+family); other runs of the study are skipped. Failed runs are skipped (the report lists them).
+Then ``python -m cocopp DIR/<label> [DIR/<other> ...]`` draws COCO's figures and tables, and
+archived data of other algorithms can be added by name (``python -m cocopp DIR/em-mdfp
+bbob/2009/BIPOP-CMA-ES``), which cocopp downloads from COCO's archive.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterable
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from .store import KEY
+
+PRECISION = 1e-8  # COCO's final target, written into every .info header
+_HEADER = ("% f evaluations | g evaluations | best noise-free fitness - Fopt ({fopt:.12e}) + sum g_i+ | "
+           "measured fitness | best measured fitness or single-digit g-values")
+
+
+@lru_cache(maxsize=None)
+def bbob_triple(problem_spec: str) -> tuple[int, int, int] | None:
+    """``(function, n, instance)`` of a run's problem when it is a BBOB problem, else None."""
+    from ..registry import make_problem
+
+    try:
+        info = make_problem(problem_spec).describe()
+    except Exception:  # not buildable here (a plugin missing): not a BBOB run we can write
+        return None
+    if info.get("suite") != "bbob":
+        return None
+    return int(info["function"]), int(info["n"]), int(info["instance"])
+
+
+def folder_name(label: str) -> str:
+    """A file-safe folder name for an algorithm label (``em>bfgs`` -> ``em_bfgs``)."""
+    return re.sub(r"[^\w.\-]+", "_", label).strip("_") or "algorithm"
+
+
+def write_coco(runs: pd.DataFrame, traces: pd.DataFrame, folder: str | Path) -> dict[str, Path]:
+    """Write every algorithm's BBOB runs under ``folder``; returns label -> its folder.
+
+    ``runs`` and ``traces`` are the store's tables (:func:`~optframe.studies.reports.load_runs`,
+    :func:`~optframe.studies.reports.load_traces`).
+    """
+    folder = Path(folder)
+    ok = runs[~runs["failed"]].copy() if len(runs) else runs
+    if ok.empty:
+        return {}
+    triples = [bbob_triple(str(s)) for s in ok["problem_spec"]]
+    ok["coco_triple"] = triples
+    ok = ok[[t is not None for t in triples]]
+    by_run = {k: g for k, g in traces.groupby(KEY, sort=False)}
+    written: dict[str, Path] = {}
+    names: dict[str, str] = {}
+    for label, g in ok.groupby("algorithm", sort=False):
+        name = folder_name(str(label))
+        if name in names:
+            name = f"{name}-{len(names)}"  # two labels that clean to one name
+        names[name] = str(label)
+        written[str(label)] = _write_algorithm(folder / name, str(label), g, by_run)
+    return written
+
+
+def write_coco_from(source: str | Path, folder: str | Path, *, study: str | None = None,
+                    store: str | Path | None = None) -> dict[str, Path]:
+    """:func:`write_coco` for the runs in a store or a study file's store (as ``study report`` takes them)."""
+    from .reports import load_runs, load_traces, resolve
+    from .store import Store
+
+    path, study = resolve(source, study, store)
+    with Store(path, create=False) as db:
+        runs, traces = load_runs(db, study), load_traces(db, study)
+    return write_coco(runs, traces, folder)
+
+
+def _write_algorithm(out: Path, label: str, runs: pd.DataFrame, by_run: dict[Any, pd.DataFrame]) -> Path:
+    out.mkdir(parents=True, exist_ok=True)
+    fd = runs.assign(coco_f=[t[0] for t in runs["coco_triple"]], coco_d=[t[1] for t in runs["coco_triple"]],
+                     coco_i=[t[2] for t in runs["coco_triple"]])
+    for function, fg in fd.groupby("coco_f", sort=True):
+        blocks = []
+        (out / f"data_f{function}").mkdir(exist_ok=True)
+        for dim, dg in fg.groupby("coco_d", sort=True):
+            rel = f"data_f{function}/bbobexp_f{function}_DIM{dim}"
+            dg = dg.sort_values(["coco_i", "repetition"], kind="stable")
+            lines, entries = [], []
+            for row in dg.itertuples(index=False):
+                key = tuple(getattr(row, k) for k in KEY)
+                run_lines, final_gap = _run_lines(by_run.get(key), int(row.nfev), float(row.f_star))
+                lines.extend(run_lines)
+                entries.append(f"{row.coco_i}:{int(row.nfev)}|{final_gap:.1e}")
+            text = "\n".join(lines) + "\n"
+            (out / f"{rel}.dat").write_text(text)
+            (out / f"{rel}.tdat").write_text(text)
+            blocks.append(_info_block(function, dim, label, rel, entries))
+        (out / f"bbobexp_f{function}.info").write_text("\n".join(blocks) + "\n")
+    return out
+
+
+def _info_block(function: int, dim: int, label: str, rel: str, entries: Iterable[str]) -> str:
+    alg = label.replace("'", "")
+    head = (f"suite = 'bbob', funcId = {function}, DIM = {dim}, Precision = {PRECISION:.3e}, algId = '{alg}', "
+            f"coco_version = 'optframe', logger = 'bbob', data_format = 'bbob-new2', settings = ''")
+    return f"{head}\n% written by optframe from a study store (evaluations counted by optframe's evaluator)\n" \
+           f"{rel}.dat, {', '.join(entries)}"
+
+
+def _run_lines(trace: pd.DataFrame | None, nfev: int, f_star: float) -> tuple[list[str], float]:
+    """One run's .dat lines (its header, every improvement, the final count) and its final f - f_opt."""
+    lines = [_HEADER.format(fopt=f_star)]
+    if trace is None or trace.empty:
+        return lines, float("inf")
+    evals = trace["nfev"].to_numpy(int)
+    best = trace["best_f"].to_numpy(float)
+    for e, f in zip(evals, best):
+        lines.append(_line(int(e), f, f_star))
+    if evals[-1] < nfev:  # the run went on without improving: COCO's logger writes its last evaluation
+        lines.append(_line(nfev, best[-1], f_star))
+    return lines, float(best[-1] - f_star)
+
+
+def _line(evals: int, f: float, f_star: float) -> str:
+    gap = f - f_star
+    return f"{evals} 0 {gap:+.9e} {f:+.9e} {f:+.9e}"
+
+
+def logged_evaluations(folder: str | Path) -> dict[tuple[int, int, int], list[int]]:
+    """Read back the final evaluation count of every run in an algorithm folder's .info files:
+    ``(function, dim, instance) -> [evaluations, ...]`` (for checks and tests)."""
+    out: dict[tuple[int, int, int], list[int]] = {}
+    for info in sorted(Path(folder).glob("bbobexp_f*.info")):
+        head: dict[str, str] = {}
+        for line in info.read_text().splitlines():
+            if line.startswith("suite"):
+                head = dict(re.findall(r"(\w+) = '?([^,']*)'?", line))
+            elif line.startswith("data_"):
+                for entry in line.split(", ")[1:]:
+                    instance, rest = entry.split(":")
+                    key = (int(head["funcId"]), int(head["DIM"]), int(instance))
+                    out.setdefault(key, []).append(int(rest.split("|")[0]))
+    return out
+
+
+def dat_final_counts(path: str | Path) -> list[int]:
+    """The last evaluation count of each run in a .dat file (for checks and tests)."""
+    counts: list[int] = []
+    last: int | None = None
+    for line in Path(path).read_text().splitlines():
+        if line.startswith("%"):
+            if last is not None:
+                counts.append(last)
+            last = None
+        elif line.strip():
+            last = int(line.split()[0])
+    if last is not None:
+        counts.append(last)
+    return counts
+
+
+__all__ = ["PRECISION", "bbob_triple", "dat_final_counts", "folder_name", "logged_evaluations", "write_coco",
+           "write_coco_from"]

@@ -1,0 +1,133 @@
+"""BBOB studies: the suite entry, COCO data out of a store, and cocopp reading it.
+
+The evaluation counts COCO's files log are the evaluator's: counted here independently by
+wrapping cocoex's evaluation, they equal the store's ``nfev`` and the counts in the .info and
+.dat files. cocopp (run as ``python -m cocopp`` in a subprocess, Agg backend, in a temp dir)
+reads two algorithms' data on 2 functions x 2 dimensions without an error.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+pytest.importorskip("cocoex")
+
+from optframe.problems.bbob import problem as bbob_problem  # noqa: E402
+from optframe.studies import load_study, run_study  # noqa: E402
+from optframe.studies.coco import dat_final_counts, logged_evaluations, write_coco_from  # noqa: E402
+from optframe.studies.reports import load_runs  # noqa: E402
+
+STUDY = """
+name = "bbob_tiny"
+seed = 3
+repetitions = 2
+[[algorithms]]
+label = "cma:bipop"
+spec = "cma:bipop"
+[[algorithms]]
+label = "em>bfgs"
+spec = "em(m=10, max_iter=30)>bfgs"
+[[problems]]
+suite = { name = "bbob", functions = [1, 15], dimensions = [{ n = 2, max_evals = 300 }, { n = 3, max_evals = 450 }], instances = "1-2" }
+stopping = { max_evals = "{max_evals}" }
+"""
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    pytest.importorskip("cma")
+    root = tmp_path_factory.mktemp("bbob")
+    (root / "tiny.toml").write_text(STUDY)
+    calls: dict[str, int] = {}
+    original = bbob_problem.BBOBProblem._evaluate
+
+    def counted(self, X):  # an independent count of every point cocoex evaluates
+        calls[self.name] = calls.get(self.name, 0) + len(X)
+        return original(self, X)
+
+    bbob_problem.BBOBProblem._evaluate = counted
+    try:
+        run_study(root / "tiny.toml", executor="serial", store=root / "tiny.sqlite", progress=False)
+    finally:
+        bbob_problem.BBOBProblem._evaluate = original
+    folders = write_coco_from(root / "tiny.sqlite", root / "coco")
+    return root, calls, folders
+
+
+def test_suite_entry_expands_functions_dims_instances(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text(textwrap.dedent("""
+        name = "s"
+        [[algorithms]]
+        spec = "random_search"
+        [[problems]]
+        suite = { name = "bbob", functions = "1-24", dimensions = [2, 5, 10, 20], instances = "1-5" }
+        stopping = { max_evals = 100 }
+        """))
+    study = load_study(path)
+    assert len(study.problems) == 24 * 4 * 5
+    p = study.problems[-1]
+    assert (p.label, p.spec) == ("bbob-f24-20d-i5", "bbob:f24(n=20, instance=5)")
+    assert p.tags == {"function": 24, "n": 20, "instance": 5}
+
+
+@pytest.mark.parametrize("suite, match", [
+    ('{ name = "bbob", functions = "0-3", dimensions = [2], instances = "1" }', "each function must be"),
+    ('{ name = "bbob", functions = "1-3", dimensions = [], instances = "1" }', "must be a list of dimensions"),
+    ('{ name = "bbob", functions = "1-3", dimensions = [2], instances = [1, 1] }', "each instance once"),
+    ('{ name = "bbob", functions = "1", dimension = [2], instances = "1" }', "unknown key 'dimension'"),
+])
+def test_suite_entry_errors_name_the_bad_value(tmp_path, suite, match):
+    path = tmp_path / "bad.toml"
+    path.write_text(f'name = "b"\nalgorithms = ["random_search"]\n[[problems]]\nsuite = {suite}\n')
+    with pytest.raises(ValueError, match=match):
+        load_study(path)
+
+
+def test_coco_counts_are_the_evaluators(tiny):
+    root, calls, folders = tiny
+    runs = load_runs(root / "tiny.sqlite")
+    assert len(runs) == 2 * 2 * 2 * 2 * 2 and not runs["failed"].any()
+    assert sum(calls.values()) == int(runs["nfev"].sum())  # the evaluator counted every evaluation
+    for label, folder in folders.items():
+        mine = runs[runs["algorithm"] == label]
+        logged = logged_evaluations(folder)
+        assert sum(sum(v) for v in logged.values()) == int(mine["nfev"].sum())
+        assert sorted(logged) == sorted((f, n, i) for f in (1, 15) for n in (2, 3) for i in (1, 2))
+        for key, counts in logged.items():
+            dat = folder / f"data_f{key[0]}" / f"bbobexp_f{key[0]}_DIM{key[1]}.dat"
+            assert dat_final_counts(dat) == [c for k, v in sorted(logged.items()) if k[:2] == key[:2] for c in v]
+            budget = 150 * key[1]
+            assert all(c == budget for c in counts) or label == "em>bfgs"  # em>bfgs may stop early
+
+
+def test_dat_lines_are_the_trace(tiny):
+    root, _, folders = tiny
+    folder = folders["cma:bipop"]
+    lines = [ln.split() for ln in (folder / "data_f1" / "bbobexp_f1_DIM2.dat").read_text().splitlines()
+             if not ln.startswith("%")]
+    evals = np.array([int(ln[0]) for ln in lines])
+    gaps = np.array([float(ln[2]) for ln in lines])
+    assert np.all(gaps >= 0) and len(lines) > 4
+    runs = [np.split(evals, np.flatnonzero(np.diff(evals) < 0) + 1)]
+    assert all(np.all(np.diff(r) > 0) for r in runs[0])  # each run's counts increase
+
+
+@pytest.mark.slow
+def test_cocopp_reads_the_data(tiny, tmp_path):
+    pytest.importorskip("cocopp")
+    root, _, folders = tiny
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    cmd = [sys.executable, "-m", "cocopp", "-o", str(tmp_path / "ppdata"), *map(str, folders.values())]
+    done = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    assert "ALL done" in done.stdout
+    assert (tmp_path / "ppdata" / "index.html").is_file()
+    pngs = list((tmp_path / "ppdata").rglob("*.png")) + list((tmp_path / "ppdata").rglob("*.svg"))
+    assert pngs, "cocopp drew no figures"
