@@ -95,3 +95,9 @@ def test_a_run_on_bbob_counts_and_stops_at_the_target():
     p = optframe.make_problem("bbob:f1(n=5, instance=1)")
     r = optframe.minimize(p, method="cma", seed=1, max_evals=5000, target=p.f_star + 1e-8)
     assert r.success and r.stop_reason == "target" and r.nfev < 5000
+
+
+def test_the_study_files_groups_are_the_familys():
+    from optframe.studies.study import SUITE_GROUPS
+
+    assert {g: range(a, b + 1) for a, b, g in SUITE_GROUPS["bbob"]} == GROUPS

@@ -74,7 +74,7 @@ def test_suite_entry_expands_functions_dims_instances(tmp_path):
     assert len(study.problems) == 24 * 4 * 5
     p = study.problems[-1]
     assert (p.label, p.spec) == ("bbob-f24-20d-i5", "bbob:f24(n=20, instance=5)")
-    assert p.tags == {"function": 24, "n": 20, "instance": 5}
+    assert p.tags == {"function": 24, "group": "weakly-structured", "n": 20, "instance": 5}
 
 
 @pytest.mark.parametrize("suite, match", [
@@ -131,3 +131,28 @@ def test_cocopp_reads_the_data(tiny, tmp_path):
     assert (tmp_path / "ppdata" / "index.html").is_file()
     pngs = list((tmp_path / "ppdata").rglob("*.png")) + list((tmp_path / "ppdata").rglob("*.svg"))
     assert pngs, "cocopp drew no figures"
+
+
+def test_bbob_tables_pool_instances_as_coco_does(tiny):
+    from optframe.studies.coco import bbob_tables
+    from optframe.studies.reports import ert, first_hits, load_traces
+
+    root, _, _ = tiny
+    runs, traces = load_runs(root / "tiny.sqlite"), load_traces(root / "tiny.sqlite")
+    text = bbob_tables(runs, traces)
+    assert "| separable | 2 |" in text and "| multimodal | 3 |" in text and "| f15 | 3 |" in text
+    g = runs[(runs["algorithm"] == "cma:bipop") & runs["problem"].str.startswith("bbob-f1-2d")]
+    hits = first_hits(g, traces, [1e-8])[1e-8].to_numpy(float)
+    value = ert(hits, g["nfev"].to_numpy(float))
+    row = next(line for line in text.splitlines() if line.startswith("| f1 | 2 |"))
+    assert f"{value:.3g}" in row.split("|")[3] and f"({int((~np.isnan(hits)).sum())}/{len(g)})" in row
+
+
+def test_ecdf_per_dimension_and_group(tiny, tmp_path):
+    pytest.importorskip("matplotlib")
+    from optframe.studies import report
+
+    root, _, _ = tiny
+    rep = report(root / "tiny.sqlite", plots=tmp_path)
+    names = sorted(p.name for p in rep.plots)
+    assert "bbob_tiny_ecdf_2d.png" in names and "bbob_tiny_ecdf_3d.png" in names

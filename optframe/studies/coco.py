@@ -25,6 +25,7 @@ bbob/2009/BIPOP-CMA-ES``), which cocopp downloads from COCO's archive.
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Iterable
 from functools import lru_cache
@@ -86,14 +87,72 @@ def write_coco(runs: pd.DataFrame, traces: pd.DataFrame, folder: str | Path) -> 
 
 def write_coco_from(source: str | Path, folder: str | Path, *, study: str | None = None,
                     store: str | Path | None = None) -> dict[str, Path]:
-    """:func:`write_coco` for the runs in a store or a study file's store (as ``study report`` takes them)."""
+    """:func:`write_coco` for the runs in a store or a study file's store (as ``study report`` takes
+    them), and :func:`bbob_tables` in ``folder/bbob_tables.md``."""
     from .reports import load_runs, load_traces, resolve
     from .store import Store
 
     path, study = resolve(source, study, store)
     with Store(path, create=False) as db:
         runs, traces = load_runs(db, study), load_traces(db, study)
-    return write_coco(runs, traces, folder)
+    written = write_coco(runs, traces, folder)
+    if written:
+        (Path(folder) / "bbob_tables.md").write_text(bbob_tables(runs, traces))
+    return written
+
+
+def bbob_tables(runs: pd.DataFrame, traces: pd.DataFrame, target: float = PRECISION) -> str:
+    """COCO's summary of a BBOB study as markdown, pooled over instances and repetitions as COCO does.
+
+    1. Per function group and dimension: the fraction of (function, instance, repetition) runs
+       that reached ``f - f_opt <= target``, per algorithm.
+    2. Per function and dimension: ERT at ``target`` in evaluations (COCO's definition: all
+       evaluations of all runs, each counted until its first hit, over the number of hits),
+       with the runs that hit, ``inf`` when none did; the best ERT of the row in bold.
+    """
+    from .reports import ert, first_hits
+
+    ok = runs[~runs["failed"]].copy()
+    ok["coco_triple"] = [bbob_triple(str(s)) for s in ok["problem_spec"]]
+    ok = ok[ok["coco_triple"].notna()]
+    if ok.empty:
+        return "No BBOB runs.\n"
+    ok["function"] = [t[0] for t in ok["coco_triple"]]
+    ok["dim"] = [t[1] for t in ok["coco_triple"]]
+    hits = first_hits(ok, traces, [target])[target]
+    ok["hit"] = hits.loc[pd.MultiIndex.from_frame(ok[KEY])].to_numpy()
+    ok["group"] = [_group(f) for f in ok["function"]]
+    algos = list(dict.fromkeys(ok["algorithm"]))
+    out = [f"Target: f - f_opt <= {target:g}; {ok['problem'].nunique()} problems, "
+           f"{len(ok)} runs ({', '.join(algos)}).", "",
+           "**Solved** (fraction of the group's runs that reached the target):", "",
+           "| group | n | " + " | ".join(algos) + " |", "|---|---:|" + "---:|" * len(algos)]
+    for (group, dim), g in sorted(ok.groupby(["group", "dim"]), key=lambda kv: (_GROUP_ORDER.index(kv[0][0]), kv[0][1])):
+        cells = [f"{g[g['algorithm'] == a]['hit'].notna().mean():.2f}" for a in algos]
+        out.append(f"| {group} | {dim} | " + " | ".join(cells) + " |")
+    out += ["", f"**ERT** (evaluations; in brackets the runs that reached the target / all runs; best in bold):", "",
+            "| f | n | " + " | ".join(algos) + " |", "|---|---:|" + "---:|" * len(algos)]
+    for (function, dim), g in ok.groupby(["function", "dim"], sort=True):
+        values = {a: ert(g[g["algorithm"] == a]["hit"].to_numpy(float), g[g["algorithm"] == a]["nfev"].to_numpy(float))
+                  for a in algos}
+        best = min(values.values())
+        cells = []
+        for a in algos:
+            sub = g[g["algorithm"] == a]
+            text = "inf" if math.isinf(values[a]) else f"{values[a]:.3g}"
+            text = f"**{text}**" if values[a] == best and not math.isinf(best) else text
+            cells.append(f"{text} ({int(sub['hit'].notna().sum())}/{len(sub)})")
+        out.append(f"| f{function} | {dim} | " + " | ".join(cells) + " |")
+    return "\n".join(out) + "\n"
+
+
+_GROUP_ORDER = ["separable", "moderate", "ill-conditioned", "multimodal", "weakly-structured", "other"]
+
+
+def _group(function: int) -> str:
+    from .study import SUITE_GROUPS
+
+    return next((g for a, b, g in SUITE_GROUPS["bbob"] if a <= function <= b), "other")
 
 
 def _write_algorithm(out: Path, label: str, runs: pd.DataFrame, by_run: dict[Any, pd.DataFrame]) -> Path:
@@ -180,5 +239,5 @@ def dat_final_counts(path: str | Path) -> list[int]:
     return counts
 
 
-__all__ = ["PRECISION", "bbob_triple", "dat_final_counts", "folder_name", "logged_evaluations", "write_coco",
+__all__ = ["PRECISION", "bbob_tables", "bbob_triple", "dat_final_counts", "folder_name", "logged_evaluations", "write_coco",
            "write_coco_from"]

@@ -2,13 +2,17 @@
 
 ``<study>_convergence.png``
     per problem, the median and inter-quartile band over runs of the best-so-far ``f - f*``
-    against function evaluations, one line per algorithm (log-log).
+    against function evaluations, one line per algorithm (log-log); not drawn for more than
+    100 problems.
 ``<study>_ecdf.png``
     COCO's runtime ECDF: for each algorithm, the fraction of (problem, target) pairs reached
     within a budget of ``evaluations / dimension``. The runtimes of each pair are bootstrapped
     with COCO's simulated restarts (:func:`simulated_runtimes`, 100 per pair, a fixed seed), so
     a run that missed the target counts as the restart it would have needed and the curves agree
     with ERT; a cross marks the largest budget a single run used.
+``<study>_ecdf_<n>d.png``
+    for a suite study (runs tagged with a function ``group``, as a ``suite`` problem entry tags
+    BBOB runs): the same ECDF per dimension, one panel for all functions and one per group.
 ``<study>_precision_time.png``
     the paper's Fig. 7: mean time and success rate against ``k`` for runs whose tolerance is
     ``10^-k`` (the run's ``tolerance`` tag, else its ``stopping.target_gap``).
@@ -39,6 +43,7 @@ from .store import KEY
 _FLOOR = 1e-16  # errors below this are drawn at it (log axes cannot show 0)
 _COLS = 3
 _DASHES = ("-", "--", "-.", ":")  # after every 10 colours the next line style, so no two lines look alike
+_MAX_PANELS = 100  # more problems than this: no convergence plot (one panel per problem)
 _LEGEND_INSIDE = 8  # more algorithms than this: the ECDF's legend goes beside the axes, off the curves
 
 
@@ -76,9 +81,12 @@ def write_plots(runs: pd.DataFrame, traces: pd.DataFrame, targets: dict[str, tup
                            ("ecdf", lambda p: plot_ecdf(r, tr, t, p)),
                            ("precision_time", lambda p: plot_precision_time(r, p)),
                            ("step_sizes", lambda p: plot_step_sizes(r, tr, p))):
+            if name == "convergence" and r["problem"].nunique() > _MAX_PANELS:
+                continue  # a suite's hundreds of problems: the ECDFs summarise them instead
             path = folder / f"{safe}_{name}.png"
             if draw(path):
                 written.append(path)
+        written.extend(plot_ecdf_groups(r, tr, t, folder, safe))
     return written
 
 
@@ -147,10 +155,22 @@ def plot_ecdf(runs: pd.DataFrame, traces: pd.DataFrame, targets: Sequence[float]
     known = runs[runs["f_star"].notna()]
     beside = known["algorithm"].nunique() > _LEGEND_INSIDE
     fig, (ax,) = _figure(1, 8.4 if beside else 6.4, 4.4)
+    _draw_ecdf(ax, known, traces, targets, f"Runtime ECDF, targets |f - f*| <= {', '.join(f'{t:g}' for t in targets)}")
+    if len(known):
+        where = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0)} if beside else {"loc": "upper left"}
+        ax.legend(fontsize="small", **where)
+    fig.savefig(path, dpi=100)
+    return True
+
+
+def _draw_ecdf(ax: Any, known: pd.DataFrame, traces: pd.DataFrame, targets: Sequence[float], title: str,
+               styles: dict[str, dict[str, str]] | None = None) -> None:
+    """One runtime-ECDF panel: a curve per algorithm over the (problem, target) pairs of ``known``."""
     if known.empty:
         ax.text(0.5, 0.5, "no problem has a known f*", ha="center", transform=ax.transAxes)
     hits = first_hits(known, traces, targets)
     for i, (algo, g) in enumerate(known.groupby("algorithm", sort=False)):
+        style = styles[algo] if styles else _style(i)
         x, w = _ecdf_points(g, hits, targets)
         order = np.argsort(x, kind="stable")
         x, y = x[order], np.cumsum(w[order])
@@ -159,18 +179,40 @@ def plot_ecdf(runs: pd.DataFrame, traces: pd.DataFrame, targets: Sequence[float]
         xf, yf = x[finite], y[finite]
         top = yf[-1] if xf.size else 0.0
         start, end = (min(0.5, float(xf[0])), max(budget, float(xf[-1]))) if xf.size else (0.5, budget)
-        line, = ax.step(np.r_[start, xf, end], np.r_[0.0, yf, top], where="post", label=algo, **_style(i))
+        line, = ax.step(np.r_[start, xf, end], np.r_[0.0, yf, top], where="post", label=algo, **style)
         reached = np.searchsorted(xf, budget, side="right")  # COCO's mark: the curve at the largest budget
         ax.plot([budget], [yf[reached - 1] if reached else 0.0], "x", color=line.get_color())
     ax.set(xscale="log", ylim=(-0.02, 1.02), xlabel="function evaluations / dimension",
-           ylabel="fraction of (problem, target) pairs",
-           title=f"Runtime ECDF, targets |f - f*| <= {', '.join(f'{t:g}' for t in targets)}")
+           ylabel="fraction of (problem, target) pairs", title=title)
     ax.grid(alpha=0.3)
-    if len(known):
-        where = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0)} if beside else {"loc": "upper left"}
-        ax.legend(fontsize="small", **where)
-    fig.savefig(path, dpi=100)
-    return True
+
+
+def plot_ecdf_groups(runs: pd.DataFrame, traces: pd.DataFrame, targets: Sequence[float], folder: Path,
+                     stem: str) -> list[Path]:
+    """COCO's ECDF views of a suite study: one figure per dimension (``<stem>_ecdf_<n>d.png``),
+    one panel for all functions and one per function group (the runs' ``group`` tag, which a
+    ``suite`` problem entry sets: COCO's five BBOB groups). Nothing when no run has a group."""
+    groups = runs["tags"].map(lambda t: (t or {}).get("group"))
+    known = runs.assign(group=groups)[groups.notna() & runs["f_star"].notna()]
+    if known.empty:
+        return []
+    styles = {a: _style(i) for i, a in enumerate(dict.fromkeys(known["algorithm"]))}
+    order = list(dict.fromkeys(known["group"]))
+    written = []
+    for n, ng in known.groupby("n", sort=True):
+        fig, axes = _figure(len(order) + 1, 4.4, 3.4)
+        label = f"{ng['problem'].nunique()} problems x {len(targets)} targets"
+        _draw_ecdf(axes[0], ng, traces, targets, f"n = {n}: all functions ({label})", styles)
+        for ax, group in zip(axes[1:], order):
+            sub = ng[ng["group"] == group]
+            _draw_ecdf(ax, sub, traces, targets, f"n = {n}: {group} ({sub['problem'].nunique()} problems)", styles)
+        axes[0].legend(fontsize="x-small", loc="upper left")
+        fig.suptitle(f"Runtime ECDF per function group, n = {n}, targets |f - f*| <= "
+                     f"{', '.join(f'{t:g}' for t in targets)}", fontsize="medium")
+        path = folder / f"{stem}_ecdf_{n}d.png"
+        fig.savefig(path, dpi=90)
+        written.append(path)
+    return written
 
 
 _RESTART_SAMPLES = 100  # simulated runtimes per (problem, target) pair, as COCO draws them

@@ -36,7 +36,8 @@ A study file looks like this::
 A COCO-style suite is one problem entry: ``suite = { name = "bbob", functions = "1-24",
 dimensions = [2, 5, 10, 20], instances = "1-5" }`` expands to the 480 problems
 ``bbob:f{function}(n={n}, instance={instance})`` labelled ``bbob-f{function}-{n}d-i{instance}``
-(tags and placeholders ``function``, ``n``, ``instance``); a dimension may be a table with names
+(tags and placeholders ``function``, ``n``, ``instance``, and COCO's function ``group`` for
+BBOB); a dimension may be a table with names
 of its own, ``{ n = 5, max_evals = 5000 }``, for per-dimension settings.
 
 ``algorithms`` and ``problems`` may also be plain spec strings (the label is then the spec).
@@ -97,6 +98,10 @@ TOP_KEYS = ("name", "description", "seed", "repetitions", "targets", "plugins", 
 SUITE_KEYS = ("name", "description", "include")
 ENTRY_KEYS = ("label", "spec", "stopping", "tags", "grid", "x0", "problems", "suite")
 SUITE_KEYS_ENTRY = ("name", "functions", "dimensions", "instances")
+#: COCO's function groups of the suites that have them (Hansen et al. 2009, BBOB noiseless
+#: functions definitions): a suite entry tags each run with its function's group.
+SUITE_GROUPS = {"bbob": ((1, 5, "separable"), (6, 9, "moderate"), (10, 14, "ill-conditioned"),
+                         (15, 19, "multimodal"), (20, 24, "weakly-structured"))}
 STOPPING_KEYS = ("max_evals", "max_iter", "gtol", "target", "target_gap", "max_time")
 DEFAULT_TARGETS = (1e-1, 1e-3, 1e-6)
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.\-]*\Z")
@@ -527,7 +532,8 @@ class _Validator:
         ``suite = { name = "bbob", functions = "1-24", dimensions = [2, 5], instances = "1-5" }``
         becomes the grid of ``<name>:f{function}(n={n}, instance={instance})`` problems, labelled
         ``<name>-f{function}-{n}d-i{instance}``, with ``function``, ``n`` and ``instance`` as tags
-        (and placeholders). ``functions`` and ``instances`` are lists of integers or ``"a-b"``
+        (and placeholders; also ``group``, COCO's function group, for the suites in
+        :data:`SUITE_GROUPS`). ``functions`` and ``instances`` are lists of integers or ``"a-b"``
         ranges; ``dimensions`` lists integers, or tables with ``n`` and names of their own
         (``{ n = 5, max_evals = 5000 }``) for per-dimension settings such as the budget.
         """
@@ -551,9 +557,13 @@ class _Validator:
         dims = self.dimensions(f"{where}.dimensions", suite.get("dimensions"))
         if None in axes or dims is None:
             return None
+        functions: list[Any] = axes[0]
+        if name in SUITE_GROUPS:  # the group travels with the function, as a tag
+            functions = [{"function": f, "group": next((g for a, b, g in SUITE_GROUPS[name] if a <= f <= b), "other")}
+                         for f in functions]
         return {**item, "spec": f"{name}:f{{function}}(n={{n}}, instance={{instance}})",
                 "label": item.get("label", f"{name}-f{{function}}-{{n}}d-i{{instance}}"),
-                "grid": {"function": axes[0], "n": dims, "instance": axes[1]}}
+                "grid": {"function": functions, "n": dims, "instance": axes[1]}}
 
     def id_list(self, key: str, value: Any, what: str) -> list[int] | None:
         """Positive integers from a list (of integers and ``"a-b"`` ranges) or one range string."""
