@@ -156,3 +156,15 @@ def test_ecdf_per_dimension_and_group(tiny, tmp_path):
     rep = report(root / "tiny.sqlite", plots=tmp_path)
     names = sorted(p.name for p in rep.plots)
     assert "bbob_tiny_ecdf_2d.png" in names and "bbob_tiny_ecdf_3d.png" in names
+
+
+def test_dat_keeps_coco_target_levels_and_tdat_its_checkpoints():
+    from optframe.studies.coco import budget_rows, target_rows
+
+    # levels floor(5 log10 gap): 3, 2, -2, -2, -6, -inf (f_opt reached)
+    assert target_rows(np.array([5.0, 3.0, 0.5, 0.4, 0.09, 0.0])) == [0, 1, 2, 4, 5]
+    assert target_rows(np.array([5.0, 4.9])) == [0, 1]  # the last improvement is always kept
+    rows = budget_rows(np.array([1, 3, 10]), nfev=12, dim=2)
+    evals = [e for e, _ in rows]
+    assert evals[:3] == [1, 2, 3] and evals[-1] <= 12 and evals == sorted(set(evals))
+    assert dict(rows)[2] == 0 and dict(rows)[3] == 1 and dict(rows)[10] == 2

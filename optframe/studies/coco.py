@@ -5,16 +5,16 @@ One folder per algorithm, ``DIR/<label>/``, laid out as COCO's own ``bbob`` logg
 
     bbobexp_f<F>.info              one block per dimension: the header line, a comment, and
                                    the data file with "instance:evaluations|f - f_opt" per run
-    data_f<F>/bbobexp_f<F>_DIM<D>.dat    per run: a "%" header, then one line per improvement
-    data_f<F>/bbobexp_f<F>_DIM<D>.tdat   the same lines (the fixed-budget view)
+    data_f<F>/bbobexp_f<F>_DIM<D>.dat    per run: a "%" header, then the improvements that reach a
+                                         new target level 10^(k/5) of f - f_opt (COCO's rule)
+    data_f<F>/bbobexp_f<F>_DIM<D>.tdat   per run: the best value after 1, 2, ..., D evaluations
+                                         and then D 10^(i/20) evaluations (COCO's checkpoints)
 
-Each data line is ``evaluations 0 (best f - f_opt) best_f best_f``: the store's trace holds the
+Each data line is ``evaluations 0 (best f - f_opt) best_f best_f``. The store's trace holds the
 best value at every improvement of the evaluator's best point with the evaluator's count, so
-the lines are exact (COCO's logger writes a subset of them: the first hit of each target
-``10^(k/5)``, which cocopp reads the same way), and the last line is the run's total count
-``nfev``. No evaluation is logged that the evaluator did not count, and the last line of each
-run equals its ``nfev``. x is not stored per improvement, so the x columns are left out
-(cocopp does not read them).
+every line is exact, not interpolated, and the last line of each run is its total count
+``nfev``: no evaluation is logged that the evaluator did not count. x is not stored per
+improvement, so the x columns are left out (cocopp does not read them).
 
 A run is a BBOB run when its problem describes itself as ``suite = "bbob"`` (the ``bbob:``
 family); other runs of the study are skipped. Failed runs are skipped (the report lists them).
@@ -32,6 +32,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from .store import KEY
@@ -95,6 +96,10 @@ def write_coco_from(source: str | Path, folder: str | Path, *, study: str | None
     path, study = resolve(source, study, store)
     with Store(path, create=False) as db:
         runs, traces = load_runs(db, study), load_traces(db, study)
+        order = [a for s in db.studies() if study is None or s["name"] == study for a in s["algorithms"]]
+    if len(runs):  # the study file's order of algorithms, in the folders' listing and the tables
+        rank = {a: i for i, a in reversed(list(enumerate(order)))}
+        runs = runs.iloc[np.argsort([rank.get(a, len(rank)) for a in runs["algorithm"]], kind="stable")]
     written = write_coco(runs, traces, folder)
     if written:
         (Path(folder) / "bbob_tables.md").write_text(bbob_tables(runs, traces))
@@ -165,15 +170,15 @@ def _write_algorithm(out: Path, label: str, runs: pd.DataFrame, by_run: dict[Any
         for dim, dg in fg.groupby("coco_d", sort=True):
             rel = f"data_f{function}/bbobexp_f{function}_DIM{dim}"
             dg = dg.sort_values(["coco_i", "repetition"], kind="stable")
-            lines, entries = [], []
+            dat, tdat, entries = [], [], []
             for row in dg.itertuples(index=False):
                 key = tuple(getattr(row, k) for k in KEY)
-                run_lines, final_gap = _run_lines(by_run.get(key), int(row.nfev), float(row.f_star))
-                lines.extend(run_lines)
+                run_dat, run_tdat, final_gap = _run_lines(by_run.get(key), int(row.nfev), float(row.f_star), int(dim))
+                dat.extend(run_dat)
+                tdat.extend(run_tdat)
                 entries.append(f"{row.coco_i}:{int(row.nfev)}|{final_gap:.1e}")
-            text = "\n".join(lines) + "\n"
-            (out / f"{rel}.dat").write_text(text)
-            (out / f"{rel}.tdat").write_text(text)
+            (out / f"{rel}.dat").write_text("\n".join(dat) + "\n")
+            (out / f"{rel}.tdat").write_text("\n".join(tdat) + "\n")
             blocks.append(_info_block(function, dim, label, rel, entries))
         (out / f"bbobexp_f{function}.info").write_text("\n".join(blocks) + "\n")
     return out
@@ -187,18 +192,45 @@ def _info_block(function: int, dim: int, label: str, rel: str, entries: Iterable
            f"{rel}.dat, {', '.join(entries)}"
 
 
-def _run_lines(trace: pd.DataFrame | None, nfev: int, f_star: float) -> tuple[list[str], float]:
-    """One run's .dat lines (its header, every improvement, the final count) and its final f - f_opt."""
-    lines = [_HEADER.format(fopt=f_star)]
+def _run_lines(trace: pd.DataFrame | None, nfev: int, f_star: float, dim: int) -> tuple[list[str], list[str], float]:
+    """One run's .dat and .tdat lines and its final f - f_opt (see :func:`target_rows`, :func:`budget_rows`)."""
+    head = _HEADER.format(fopt=f_star)
     if trace is None or trace.empty:
-        return lines, float("inf")
+        return [head], [head], float("inf")
     evals = trace["nfev"].to_numpy(int)
     best = trace["best_f"].to_numpy(float)
-    for e, f in zip(evals, best):
-        lines.append(_line(int(e), f, f_star))
+    dat = [_line(int(evals[i]), best[i], f_star) for i in target_rows(best - f_star)]
+    tdat = [_line(int(e), best[i], f_star) for e, i in budget_rows(evals, nfev, dim)]
     if evals[-1] < nfev:  # the run went on without improving: COCO's logger writes its last evaluation
-        lines.append(_line(nfev, best[-1], f_star))
-    return lines, float(best[-1] - f_star)
+        dat.append(_line(nfev, best[-1], f_star))
+    if not tdat or int(tdat[-1].split()[0]) < nfev:
+        tdat.append(_line(nfev, best[-1], f_star))
+    return [head, *dat], [head, *tdat], float(best[-1] - f_star)
+
+
+def target_rows(gaps: np.ndarray) -> list[int]:
+    """The improvements COCO's ``.dat`` logs: the first one, then each that first reaches a new
+    target level ``10^(k/5)`` of ``f - f_opt`` (the levels cocopp's targets are made of), and the
+    last (the run's best). Counts and values are the trace's, unchanged."""
+    with np.errstate(divide="ignore"):
+        level = np.floor(5 * np.log10(np.maximum(gaps, 0.0)))  # -inf once f_opt itself is reached
+    keep, lowest = [0], level[0]
+    for i in range(1, len(gaps)):
+        if level[i] < lowest:
+            keep.append(i)
+            lowest = level[i]
+    if keep[-1] != len(gaps) - 1:
+        keep.append(len(gaps) - 1)
+    return keep
+
+
+def budget_rows(evals: np.ndarray, nfev: int, dim: int) -> list[tuple[int, int]]:
+    """COCO's ``.tdat`` checkpoints ``(evaluations, trace row)``: the best value after evaluation
+    1, 2, ..., dim and then ``dim * 10^(i/20)``, up to the run's ``nfev``."""
+    steps = np.unique(np.r_[np.arange(1, dim + 1), np.round(dim * 10 ** (np.arange(1, 200) / 20))].astype(int))
+    steps = steps[steps <= nfev]
+    rows = np.searchsorted(evals, steps, side="right") - 1  # the last improvement at or before each
+    return [(int(e), int(r)) for e, r in zip(steps, rows) if r >= 0]
 
 
 def _line(evals: int, f: float, f_star: float) -> str:
