@@ -168,3 +168,20 @@ def test_dat_keeps_coco_target_levels_and_tdat_its_checkpoints():
     evals = [e for e, _ in rows]
     assert evals[:3] == [1, 2, 3] and evals[-1] <= 12 and evals == sorted(set(evals))
     assert dict(rows)[2] == 0 and dict(rows)[3] == 1 and dict(rows)[10] == 2
+
+
+def test_the_kept_dat_lines_give_every_coco_targets_first_hit():
+    from optframe.studies.coco import target_rows
+
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        gaps = np.sort(10 ** rng.uniform(-10, 3, rng.integers(1, 300)))[::-1]  # improvements
+        gaps[-1] = 0.0 if rng.random() < 0.3 else gaps[-1]
+        evals = np.cumsum(rng.integers(1, 20, gaps.size))
+        kept = target_rows(gaps)
+        targets = 10.0 ** (np.arange(10, -41, -1) / 5)  # cocopp's 51 levels, 1e2 ... 1e-8
+        assert targets.size == 51
+        for target in targets:
+            full = evals[gaps <= target]
+            thin = evals[kept][gaps[kept] <= target]
+            assert (full.size == 0 and thin.size == 0) or full[0] == thin[0]
