@@ -185,3 +185,14 @@ def test_the_kept_dat_lines_give_every_coco_targets_first_hit():
             full = evals[gaps <= target]
             thin = evals[kept][gaps[kept] <= target]
             assert (full.size == 0 and thin.size == 0) or full[0] == thin[0]
+
+
+def test_the_command_line_writes_coco_data(tiny, tmp_path, capsys):
+    from optframe.cli import main
+
+    root, _, _ = tiny
+    assert main(["study", "report", str(root / "tiny.sqlite"), "--printed", "--coco", str(tmp_path / "c")]) == 0
+    err = capsys.readouterr().err
+    assert "python -m cocopp" in err and (tmp_path / "c" / "bbob_tables.md").is_file()
+    assert sorted(p.name for p in (tmp_path / "c").iterdir() if p.is_dir()) == ["cma_bipop", "em_bfgs"]
+    assert (tmp_path / "c" / "em_bfgs" / "bbobexp_f15.info").is_file()
