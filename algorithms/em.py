@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -14,7 +13,11 @@ from optframe.evaluator import Evaluator
 from optframe.params import Params, param
 from optframe.result import Stopping
 
-_TINY = np.finfo(float).tiny  # the smallest normal double: 1 / _TINY is still finite
+from . import _em_kernels
+from ._em_kernels import charges, total_force
+
+__all__ = ["EM", "EMParams", "best_first", "charges", "initial_population", "iterate", "local_search",
+           "total_force"]
 
 #: Birbil & Fang's rule of thumb quoted in the paper's Sec. 2.5: 25 iterations per dimension.
 ITERATIONS_PER_DIMENSION = 25
@@ -59,14 +62,17 @@ class EM(Algorithm[EMParams]):
       ``nonfinite="inf"``) gets charge 0.
     * **Total force** (Eq. 7): ``F^i = sum_{j != i} s_ij (theta^j - theta^i) q^i q^j /
       ||theta^j - theta^i||^2`` with ``s_ij = +1`` (attraction) if ``f_j < f_i`` and ``-1``
-      (repulsion) otherwise; computed from the ``(m, m, n)`` array of pairwise differences.
-      Coincident points exert no force on each other.
+      (repulsion) otherwise. Coincident points exert no force on each other.
     * **Movement** (Eq. 8): every point but the best moves to ``theta^i + lambda F^i/||F^i||
       R_NG`` with one ``lambda ~ U(0, 1)`` per point, where ``R_NG`` is the room left towards
       the upper bound (``u_k - theta_k``) where the force component is positive and towards
       the lower bound (``theta_k - l_k``) otherwise, so every point stays feasible (the result
       is projected onto the box only to remove rounding). The best point does not move, and a
       point with zero total force stays where it is (neither is evaluated again).
+
+    Eqs. 6-8 run as one compiled kernel (:mod:`optframe.algorithms._em_kernels`); the random
+    numbers are drawn here, from the run's generator, and the moved points are evaluated here,
+    as one batch through the evaluator.
 
     Stopping: ``max_iter`` iterations (``None``: ``25 n``), the stage ``target`` (which ends
     only this stage, so a following local stage still runs; ``Stopping.target`` ends the whole
@@ -114,8 +120,7 @@ class EM(Algorithm[EMParams]):
             if p.local_search != "off":
                 local_search(evaluator, X, f, rng, length, p.lsiter, p.local_search == "all")
                 best_first(X, f)
-            F = total_force(X, f, charges(f, n, 0))
-            X = move(evaluator, X, f, F, rng)
+            X = iterate(evaluator, X, f, rng)
             evaluator.iteration()
         if p.target is not None and f[0] <= p.target:
             return self._outcome("target", f"best f {f[0]:.6g} <= target {p.target:g} after {cap} iterations", X, f)
@@ -155,86 +160,26 @@ def best_first(X: np.ndarray, f: np.ndarray, candidate: int | None = None) -> No
         f[0], f[k] = f[k], f[0]
 
 
-def charges(f: np.ndarray, n: int, best: int | None = None) -> np.ndarray:
-    """Eq. 6: ``q^i = exp(-n (f_i - f_best) / sum_k (f_k - f_best))``.
+def iterate(evaluator: Evaluator, X: np.ndarray, f: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Eqs. 6-8: charges, total forces and the move of every point but the best (row 0), then
+    one batch evaluation of the moved points; returns the new population, best first again.
 
-    When every value equals the best (a zero denominator) all charges are 1; a value ``+inf``
-    gives charge 0 and is left out of the denominator (unless every value is ``+inf``: then
-    all are equal, and all charges are 1). ``best`` is the index of the best value when the
-    caller knows it.
+    ``f`` is updated in place. The arithmetic is the compiled :func:`_em_kernels.step`; a
+    point with zero total force stays put and, like the best point, is not evaluated again.
     """
-    f_best = f.min() if best is None else f[best]
-    if f_best == np.inf:
-        return np.ones_like(f)
-    diff = f - f_best
-    total = float(np.add.reduce(diff))
-    if not math.isfinite(total):
-        finite = np.isfinite(diff)
-        total = float(diff[finite].sum())
-        diff = np.where(finite, diff, np.inf)
-    if total <= 0.0:
-        return np.where(np.isfinite(diff), 1.0, 0.0)
-    # -n (diff / total), in place; diff / total <= 1, so no overflow when total is tiny
-    np.divide(diff, total, out=diff)
-    np.multiply(diff, -n, out=diff)
-    return np.exp(diff, out=diff)
-
-
-def total_force(X: np.ndarray, f: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Eq. 7: the total force on every point, from the ``(m, m, n)`` pairwise differences.
-
-    ``D[i, j] = theta^j - theta^i``; point ``j`` attracts ``i`` when ``f_j < f_i`` and repels
-    it otherwise (ties repel, as Eq. 7's "others"); a point exerts no force on itself or on a
-    coincident point.
-    """
-    D = X - X[:, None]  # (m, m, n)
-    d2 = np.einsum("ijk,ijk->ij", D, D)
-    # A point and itself, or two coincident points, have D = 0: with d2 clamped away from 0
-    # their W stays finite (q <= 1), so they add W * 0 = 0 to the force.
-    np.maximum(d2, _TINY, out=d2)
-    # W_ij = s_ij q_i q_j / ||theta^j - theta^i||^2 with s_ij = +1 if f_j < f_i (attraction), else -1
-    W = np.divide(q[:, None], d2, out=d2)
-    W *= np.where(f < f[:, None], q, -q)
-    return np.vecmat(W, D)  # F^i = sum_j W_ij D_ij
-
-
-def move(evaluator: Evaluator, X: np.ndarray, f: np.ndarray, F: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Eq. 8: every point but the best (row 0) moves by ``lambda F/||F|| R_NG``; returns the new
-    population, best first again.
-
-    ``f`` is updated in place with the values of the moved points. ``lambda F_k R_NG,k`` is
-    ``lambda |F_k| (b_k - theta_k)`` with ``b_k`` the bound the force component points to, so a
-    moved point lies between ``theta`` and that bound. A point with zero total force stays
-    put and, like the best point, is not evaluated again.
-    """
-    m = X.shape[0]
-    lower, upper = evaluator.bounds_for(m)  # (m, n): no broadcasting in the arithmetic below
-    norm = np.sqrt(np.add.reduce(F * F, axis=1))
-    lam = rng.random(m)  # one lambda ~ U(0, 1) per point (drawn for all: a fixed stream)
-    lam[0] = 0.0
-    norm[0] = 1.0
-    still = np.count_nonzero(norm) < m  # rare: a point feels no force (its charge is 0, or the forces cancel)
-    if still:
-        moving = np.flatnonzero(norm > 0.0)[1:]
-        norm[norm == 0.0] = 1.0  # F is 0 there: no move
-    # Y = X + (|F| lambda / ||F||) (b - X), computed in place: on a population of ten points
-    # numpy's allocations cost about as much as its arithmetic
-    step = np.abs(F)
-    step *= (lam / norm)[:, None]
-    Y = np.where(F > 0.0, upper, lower)
-    Y -= X
-    Y *= step
-    Y += X
-    np.maximum(Y, lower, out=Y)  # Eq. 8 keeps the box; this projection only removes rounding
-    np.minimum(Y, upper, out=Y)
-    if still:
-        values = evaluator.batch(Y[moving])
-        f[moving] = values
-        best_first(Y, f, int(moving[values.argmin()]) if moving.size else 0)
-    else:
+    m = len(X)
+    lam = rng.random(m)  # one lambda ~ U(0, 1) per point, drawn for all (a fixed stream); lam[0] is unused
+    Y, moved = np.empty_like(X), np.empty(m - 1, dtype=np.int64)
+    count = _em_kernels.step(X, f, lam, evaluator.lower, evaluator.upper, Y, moved)
+    if count == m - 1:  # the usual case: rows 1..m-1, a view
         values = evaluator.batch(Y[1:])
         f[1:] = values
         best_first(Y, f, int(values.argmin()) + 1)
+    elif count:  # rare: a point feels no force (its charge is 0, or the forces cancel)
+        moved = moved[:count]
+        values = evaluator.batch(Y[moved])
+        f[moved] = values
+        best_first(Y, f, int(moved[values.argmin()]))
     return Y
 
 

@@ -9,7 +9,7 @@ import pytest
 
 import optframe
 from optframe.algorithm import Start
-from optframe.algorithms.em import EM, best_first, charges, local_search, move, total_force
+from optframe.algorithms.em import EM, best_first, charges, iterate, local_search, total_force
 from optframe.result import Stopping
 
 from support import SHIFT, make_sphere
@@ -108,11 +108,11 @@ def test_move_matches_eq8_keeps_the_box_and_the_best_point(seed):
     f = booth(X)
     best_first(X, f)
     assert f[0] == f.min()
-    F = total_force(X, f, charges(f, 2, 0))
+    F = total_force(X, f, charges(f, 2))
     lam = np.random.default_rng(99).random(8)
     expected = reference_move(X, F, 0, lam, problem.lower, problem.upper)
     f_new = f.copy()
-    Y = move(ev, X.copy(), f_new, F, np.random.default_rng(99))
+    Y = iterate(ev, X.copy(), f_new, np.random.default_rng(99))  # draws the same lambdas
     order = np.lexsort(expected.T)
     np.testing.assert_allclose(Y[np.lexsort(Y.T)], expected[order], rtol=1e-13, atol=1e-12)
     assert any(np.array_equal(y, X[0]) for y in Y)  # the best point did not move
@@ -123,15 +123,16 @@ def test_move_matches_eq8_keeps_the_box_and_the_best_point(seed):
 
 
 def test_a_point_without_force_stays_and_is_not_evaluated():
-    problem = booth_problem()
-    ev = optframe.Evaluator(problem)
-    X = np.array([[1.0, 3.0], [1.0, 1.0], [2.0, 2.0]])
-    f = booth(X)
-    F = np.array([[1.0, 0.0], [0.0, 0.0], [0.0, 1.0]])
-    Y = move(ev, X.copy(), f, F, np.random.default_rng(0))
+    def walled(X):  # +inf left of x = 0: such a point has charge 0 (Eq. 6), so no force (Eq. 7)
+        return np.where(X[:, 0] < 0, np.inf, booth(X))
+
+    ev = optframe.Evaluator(optframe.FunctionProblem(walled, [(-10, 10)] * 2, vectorized=True))
+    X = np.array([[1.0, 3.0], [-5.0, 1.0], [2.0, 2.0]])
+    f = walled(X)
+    Y = iterate(ev, X.copy(), f, np.random.default_rng(0))
     assert ev.nfev == 1  # only row 2 moves
     np.testing.assert_array_equal(Y[:2], X[:2])
-    assert Y[2, 0] == 2.0 and Y[2, 1] > 2.0
+    assert f[1] == np.inf and f[2] == walled(Y[2:])[0]
 
 
 # ----------------------------------------------------------------- whole runs
