@@ -130,3 +130,41 @@ def step(X: np.ndarray, f: np.ndarray, lam: np.ndarray, lower: np.ndarray, upper
     with ``n`` the dimension; returns the number of moved rows.
     """
     return move(X, total_force(X, f, charges(f, X.shape[1])), lam, lower, upper, Y, moved)
+
+
+# ----------------------------------------------------------------- Birbil & Fang's local search
+# The search itself (which points, the random draws, the evaluations) stays in
+# :func:`optframe.algorithms.em.local_search`; these two loops are the arithmetic of one trial
+# on the points still trying coordinate ``k``: ``rows[:count]``, with directions ``sign[:count]``.
+
+
+@numba.njit(cache=True)
+def trial_points(X: np.ndarray, rows: np.ndarray, sign: np.ndarray, count: int, k: int, r: np.ndarray,
+                 length: float, lower: np.ndarray, upper: np.ndarray, Y: np.ndarray) -> None:  # pragma: no cover
+    """Fill ``Y[:count]`` with the trial points ``y = x`` with ``y_k = x_k + sign * lambda_2 * Length``
+    (``lambda_2 = r[t]``), projected onto the box, for the points ``x = X[rows[t]]``.
+    """
+    for t in range(count):
+        i = rows[t]
+        Y[t] = X[i]
+        y = X[i, k] + sign[t] * r[t] * length
+        Y[t, k] = min(max(y, lower[k]), upper[k])
+
+
+@numba.njit(cache=True)
+def accept_trials(X: np.ndarray, f: np.ndarray, rows: np.ndarray, sign: np.ndarray, count: int,
+                  Y: np.ndarray, fy: np.ndarray) -> int:  # pragma: no cover - compiled
+    """A trial that improves ``f`` replaces its point (in place) and ends that point's trials;
+    the others stay in ``rows`` and ``sign``, compacted in order. Returns how many still try.
+    """
+    kept = 0
+    for t in range(count):
+        i = rows[t]
+        if fy[t] < f[i]:
+            X[i] = Y[t]
+            f[i] = fy[t]
+        else:
+            rows[kept] = i
+            sign[kept] = sign[t]
+            kept += 1
+    return kept

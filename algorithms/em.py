@@ -8,7 +8,7 @@ from typing import Literal
 import numpy as np
 
 from optframe.algorithm import Algorithm, Outcome, Start
-from optframe.bounds import project, require_finite
+from optframe.bounds import require_finite
 from optframe.evaluator import Evaluator
 from optframe.params import Params, param
 from optframe.result import Stopping
@@ -189,22 +189,22 @@ def local_search(evaluator: Evaluator, X: np.ndarray, f: np.ndarray, rng: np.ran
 
     Coordinate by coordinate: one random direction per point, then up to ``lsiter`` trial
     steps of random length ``lambda_2 * length``; a point stops trying the coordinate at its
-    first improvement. The points still trying are evaluated together as one batch.
+    first improvement. The points still trying are evaluated together as one batch. The draws
+    and evaluations are made here, in this order; each trial's arithmetic (the trial points,
+    then the replacements) is compiled (:func:`_em_kernels.trial_points`, :func:`accept_trials`).
     """
     lower, upper = evaluator.lower, evaluator.upper
-    rows = np.arange(X.shape[0]) if all_points else np.array([int(f.argmin())])
-    for k in range(evaluator.n):
+    m, n = X.shape
+    selected = np.arange(m, dtype=np.int64) if all_points else np.array([int(f.argmin())], dtype=np.int64)
+    for k in range(n):
+        rows = selected.copy()  # the points still trying coordinate k (compacted by accept_trials)
         sign = np.where(rng.random(rows.size) > 0.5, 1.0, -1.0)
-        active = np.ones(rows.size, dtype=bool)
+        count = rows.size
         for _ in range(lsiter):
-            idx = np.flatnonzero(active)
-            if idx.size == 0:
+            if count == 0:
                 break
-            Y = X[rows[idx]]
-            Y[:, k] += sign[idx] * rng.random(idx.size) * length
-            Y = project(Y, lower, upper)
+            r = rng.random(count)
+            Y = np.empty((count, n))  # fresh each time: the objective may keep the batch it is given
+            _em_kernels.trial_points(X, rows, sign, count, k, r, length, lower, upper, Y)
             fy = evaluator.batch(Y)
-            better = fy < f[rows[idx]]
-            X[rows[idx[better]]] = Y[better]
-            f[rows[idx[better]]] = fy[better]
-            active[idx[better]] = False
+            count = _em_kernels.accept_trials(X, f, rows, sign, count, Y, fy)

@@ -54,3 +54,27 @@ def move(X: np.ndarray, F: np.ndarray, lam: np.ndarray, lower: np.ndarray, upper
 def step(X: np.ndarray, f: np.ndarray, lam: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
     """Eqs. 6-8 together: the new population (row 0 unchanged)."""
     return move(X, total_force(X, f, charges(f, X.shape[1])), lam, lower, upper)
+
+
+def local_search(evaluator, X: np.ndarray, f: np.ndarray, rng: np.random.Generator, length: float, lsiter: int,
+                 all_points: bool) -> None:
+    """Birbil & Fang's Local(LSITER, delta) as EM runs it, in place: per coordinate one random
+    direction per point, then up to lsiter trials x_k +- lambda_2 length (projected onto the
+    box); a point's first improvement replaces it and ends its trials. The points still trying
+    are evaluated as one batch per trial, in row order."""
+    rows = np.arange(len(X)) if all_points else np.array([int(f.argmin())])
+    for k in range(X.shape[1]):
+        sign = np.where(rng.random(rows.size) > 0.5, 1.0, -1.0)
+        active = np.ones(rows.size, dtype=bool)
+        for _ in range(lsiter):
+            idx = np.flatnonzero(active)
+            if idx.size == 0:
+                break
+            Y = X[rows[idx]]
+            Y[:, k] += sign[idx] * rng.random(idx.size) * length
+            Y = np.clip(Y, evaluator.lower, evaluator.upper)
+            fy = evaluator.batch(Y)
+            better = fy < f[rows[idx]]
+            X[rows[idx[better]]] = Y[better]
+            f[rows[idx[better]]] = fy[better]
+            active[idx[better]] = False

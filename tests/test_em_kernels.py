@@ -160,3 +160,26 @@ def test_move_normalises_huge_and_denormal_forces(size):
     Y, moved = np.empty_like(X), np.empty(1, dtype=np.int64)
     assert K.move(X, F, np.ones(2), np.full(2, -1.0), np.ones(2), Y, moved) == 1
     np.testing.assert_allclose(Y[1], [2 ** -0.5, -(2 ** -0.5)], rtol=1e-15)
+
+
+@pytest.mark.parametrize("all_points", [True, False])
+@pytest.mark.parametrize("m, n", [(2, 1), (10, 2), (7, 5)])
+def test_local_search_is_the_reference_bit_for_bit(all_points, m, n):
+    """Elementwise arithmetic only: the kernels reproduce the numpy search exactly, draws,
+    batches and all (the corner start makes some trials hit the bounds)."""
+    from optframe.algorithms.em import local_search
+
+    problem = optframe.FunctionProblem(lambda X: ((X - 0.3) ** 2).sum(axis=1), [(-1, 1)] * n, vectorized=True)
+    results = []
+    for search in (local_search, ref.local_search):
+        ev = optframe.Evaluator(problem)
+        rng = np.random.default_rng(m * n)
+        X = rng.uniform(-1, 1, (m, n))
+        X[-1] = 1.0
+        f = ev.batch(X)
+        search(ev, X, f, rng, 0.2, 4, all_points)
+        results.append((X, f, ev.nfev, rng.random()))
+    (X, f, nfev, after), (X_ref, f_ref, nfev_ref, after_ref) = results
+    np.testing.assert_array_equal(X, X_ref)
+    np.testing.assert_array_equal(f, f_ref)
+    assert nfev == nfev_ref > m and after == after_ref  # the same evaluations and draws
