@@ -169,7 +169,7 @@ def iterate(evaluator: Evaluator, X: np.ndarray, f: np.ndarray, rng: np.random.G
     """
     m = len(X)
     lam = rng.random(m)  # one lambda ~ U(0, 1) per point, drawn for all (a fixed stream); lam[0] is unused
-    Y, moved = np.empty_like(X), np.empty(m - 1, dtype=np.int64)
+    Y, moved = np.empty(X.shape), np.empty(m - 1, dtype=np.int64)
     count = _em_kernels.step(X, f, lam, evaluator.lower, evaluator.upper, Y, moved)
     if count == m - 1:  # the usual case: rows 1..m-1, a view
         values = evaluator.batch(Y[1:])
