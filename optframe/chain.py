@@ -101,7 +101,7 @@ class Chain:
         x, fun = _best(ev, start)
         return Result(
             x=x, fun=fun, nfev=ev.nfev, njev=ev.njev, nit=ev.nit,
-            success=_judge(problem, x, fun, last.stop_reason, success_atol),
+            success=_judge(problem, x, fun, last.stop_reason, success_atol, stopping.target),
             message=last.message, time=ev.elapsed, stop_reason=last.stop_reason, trace=ev.trace,
             stages=results if len(self.stages) > 1 else [], method=self.spec, problem=problem.name,
             population=None if outcome is None else outcome.population,
@@ -160,6 +160,8 @@ def _run_stage(algorithm: Algorithm, top: int | None, ev: Evaluator, start: Star
         else:
             outcome = _multistart(algorithm, top, ev, start, rng, stopping, refined)
         reason, detail, stopped = outcome.stop_reason, outcome.message, False
+        if ev.stop_signal is not None:  # the plugin swallowed a stop signal: the latched one is the truth
+            reason, detail, stopped = ev.stop_signal.reason, str(ev.stop_signal), True
     except StopRun as signal:  # budget, target, time, callback, non-finite value
         reason, detail, stopped = signal.reason, str(signal), True
         if refined.points:
@@ -170,7 +172,7 @@ def _run_stage(algorithm: Algorithm, top: int | None, ev: Evaluator, start: Star
     message = STOP_REASONS[reason] + (f": {detail}" if detail and detail != reason else "")
     result = Result(
         x=x, fun=fun, nfev=ev.nfev - nfev0, njev=ev.njev - njev0, nit=ev.nit - nit0,
-        success=_judge(ev.problem, x, fun, reason, success_atol), message=message,
+        success=_judge(ev.problem, x, fun, reason, success_atol, stopping.target), message=message,
         time=time.perf_counter() - t0, stop_reason=reason, trace=ev.trace[trace0:], method=algorithm.spec,
         problem=ev.problem.name,
         population=None if outcome is None else outcome.population,
@@ -232,9 +234,13 @@ def _best(ev: Evaluator, start: Start) -> tuple[np.ndarray, float]:
     return (np.full(ev.n, np.nan) if point is None else point), float("inf")
 
 
-def _judge(problem: Problem, x: np.ndarray, fun: float, reason: str, atol: float | None) -> bool:
-    """The framework's judge: the problem's own test when it has one, else the stop reason."""
+def _judge(problem: Problem, x: np.ndarray, fun: float, reason: str, atol: float | None,
+           target: float | None = None) -> bool | None:
+    """The framework's judge: the problem's own test when it has one, else ``fun <= target`` when
+    a target is given, else None (no known optimum: no claim of success; see ``stop_reason``)."""
     if not np.all(np.isfinite(x)):
         return False
     verdict = problem.judge(x, fun) if atol is None else problem.judge(x, fun, atol)
-    return reason in CONVERGED if verdict is None else bool(verdict)
+    if verdict is None and target is not None:
+        return bool(fun <= target)
+    return None if verdict is None else bool(verdict)

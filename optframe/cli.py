@@ -51,6 +51,11 @@ def run_guarded(args: argparse.Namespace, interrupted: str = "interrupted") -> i
     except BrokenPipeError:  # output piped into `head` and the like
         sys.stdout = open(os.devnull, "w")
         return 0
+    except OSError as exc:  # a folder that cannot be made, a file that cannot be written: one line too
+        if os.environ.get("OPTFRAME_DEBUG"):
+            raise
+        print(f"optframe: error: {exc}", file=sys.stderr)
+        return 2
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -38,6 +38,10 @@ class ObjectiveError(OptframeError, RuntimeError):
         self.x = x
 
 
+class CallbackError(OptframeError, RuntimeError):
+    """The user's callback raised; the message names the callback and the iteration."""
+
+
 class NonFiniteValueError(OptframeError, ValueError):
     """An objective or gradient returned NaN or infinity."""
 
@@ -68,6 +72,9 @@ class StopRun(Exception):
 
     Not an :class:`OptframeError`: it is control flow, caught by the run driver. Algorithms
     must let it propagate (never catch ``Exception`` around evaluator calls without re-raising it).
+    The evaluator latches the first signal: an algorithm that swallows it gets the same signal
+    again from its next request, and the chain reports the latched reason whatever the
+    algorithm returns.
     """
 
     reason = "stopped"

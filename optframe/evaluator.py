@@ -10,7 +10,13 @@ It gives every algorithm the same fair accounting:
 * it checks that every point lies inside the bounds (an algorithm that leaves the box has a
   bug; bound handling is the algorithm's job, see :func:`optframe.bounds.project`);
 * it keeps the best point and a compact trace of ``(nfev, best f)`` at each improvement;
-* it ends the run on a target value or a wall-time limit;
+* it ends the run on a target value or a wall-time limit, checking the clock before each
+  evaluation it hands out (see "Time limit" below);
+* it latches every stop: once a :class:`~optframe.errors.StopRun` signal (budget, time,
+  target, callback, non-finite value) has been raised, every later request raises the same
+  signal again and evaluates nothing, so a plugin that swallows the signal (``except
+  Exception: pass``) can neither evaluate past it nor hide it: the chain reports the latched
+  reason whatever the plugin returns;
 * it supplies counted central finite-difference gradients when the problem has none.
 
 Non-finite values (the one documented policy)
@@ -23,9 +29,19 @@ Non-finite values (the one documented policy)
     ``-inf`` still ends the run, since it would become an unbeatable best. A gradient with any
     NaN or infinite component always ends the run: no algorithm can use it.
 
+Time limit
+    ``max_time`` is checked before every evaluation handed out. A batch is cut at the limit as
+    at the budget: the points evaluated before the clock ran out are recorded, then the run
+    ends with ``stop_reason="time"``. A problem that evaluates a batch point by point (a plain
+    callable without ``vectorized=True``) is checked before each point, so a run overshoots
+    the limit by at most one evaluation; a vectorised problem's batch is one call, checked
+    before the call, so the overshoot is at most one batch call.
+
 Exceptions from user code
     are re-raised as :class:`~optframe.errors.ObjectiveError` naming the problem and the point
-    (for a batch, the batch's first point unless the problem reports the exact one).
+    (for a batch, the batch's first point unless the problem reports the exact one); an
+    exception raised by the callback becomes :class:`~optframe.errors.CallbackError` naming
+    the callback and the iteration.
 """
 
 from __future__ import annotations
@@ -41,6 +57,7 @@ import numpy as np
 
 from .errors import (
     BudgetExhausted,
+    CallbackError,
     CallbackStop,
     ObjectiveError,
     OptframeError,
@@ -144,6 +161,11 @@ class Evaluator:
         self.start_time = time.perf_counter()
         self._deadline = math.inf if max_time is None else self.start_time + max_time
         self._f = problem._evaluate
+        # The latched stop signal (see the module docstring): set by _stop, re-raised by _latched.
+        self.stop_signal: StopRun | None = None
+        # A batch of a problem that loops over its points is evaluated point by point under a
+        # time limit, so the clock is read before each evaluation (FunctionProblem sets it).
+        self._timed_rows = max_time is not None and getattr(problem, "vectorized", True) is False
         self._fg = problem._value_and_gradient
         self._g = problem._gradient if problem.has_gradient else None
 
@@ -192,13 +214,15 @@ class Evaluator:
         if len(shape) != 2 or shape[1] != self.n:
             raise ShapeError(f"{self.problem.name}: population has shape {shape}, expected (k, {self.n})")
         k = shape[0]
+        if self.stop_signal is not None:
+            self._latched()
         if k == 0:
             return np.empty(0)
         if self.max_time is not None and time.perf_counter() > self._deadline:
-            raise TimeLimitReached(f"wall-time limit of {self.max_time} s reached")
+            raise self._stop(TimeLimitReached(f"wall-time limit of {self.max_time} s reached"))
         allowed = self.max_evals - self.nfev
         if allowed <= 0:
-            raise BudgetExhausted(f"evaluation budget of {self.max_evals} spent")
+            raise self._stop(BudgetExhausted(f"evaluation budget of {self.max_evals} spent"))
         cut = k > allowed
         if cut:
             X = X[: int(allowed)]
@@ -209,12 +233,17 @@ class Evaluator:
         lower, upper = self._batch_box.get(k) or self.bounds_for(k)
         if b"\x00" in _greater_equal(X, lower).tobytes() or b"\x00" in _less_equal(X, upper).tobytes():
             self._out_of_bounds(X)
-        try:
-            values = self._f(X)
-        except (OptframeError, StopRun):
-            raise
-        except Exception as exc:
-            raise self._objective_error(exc, X) from exc
+        late = False
+        if self._timed_rows and k > 1:
+            X, values, late = self._rows_in_time(X)
+            k = X.shape[0]
+        else:
+            try:
+                values = self._f(X)
+            except (OptframeError, StopRun):
+                raise
+            except Exception as exc:
+                raise self._objective_error(exc, X) from exc
         if type(values) is not np.ndarray or values.dtype != np.float64:
             values = np.asarray(values, dtype=float)
         if values.shape != (k,):
@@ -222,9 +251,28 @@ class Evaluator:
         first = self.nfev
         self.nfev = first + k
         values = self._record_batch(X, values, first)
+        if late:
+            raise self._stop(TimeLimitReached(f"wall-time limit of {self.max_time} s reached"))
         if cut:
-            raise BudgetExhausted(f"evaluation budget of {self.max_evals} spent")
+            raise self._stop(BudgetExhausted(f"evaluation budget of {self.max_evals} spent"))
         return values
+
+    def _rows_in_time(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+        """Evaluate a batch point by point while the clock allows (a problem that loops over its
+        points anyway loses nothing); returns the evaluated rows, their values, and whether the
+        limit cut the batch. The first row always runs: the caller checked the clock before it."""
+        values = np.empty(X.shape[0])
+        for i in range(X.shape[0]):
+            if i and time.perf_counter() > self._deadline:
+                return X[:i], values[:i], True
+            row = X[i : i + 1]
+            try:
+                values[i] = np.asarray(self._f(row), dtype=float).reshape(-1)[0]
+            except (OptframeError, StopRun):
+                raise
+            except Exception as exc:
+                raise self._objective_error(exc, row) from exc
+        return X, values, False
 
     def grad(self, x: np.ndarray) -> np.ndarray:
         """Gradient at one point: analytic when the problem has one, else counted finite differences."""
@@ -278,12 +326,14 @@ class Evaluator:
         self.njev += 1
         self._settle(x, f)
         if not math.isfinite(r.sum() + J.sum()) and not (np.isfinite(r).all() and np.isfinite(J).all()):
-            raise NonFiniteStop(f"{self.problem.name}: residuals or their Jacobian are not finite at x = {format_point(x)}",
-                                x.copy(), r)
+            raise self._stop(NonFiniteStop(
+                f"{self.problem.name}: residuals or their Jacobian are not finite at x = {format_point(x)}", x.copy(), r))
         return r, J
 
     def iteration(self, x: np.ndarray | None = None, fun: float | None = None) -> None:
         """Mark the end of one iteration of the running algorithm (drives ``nit`` and the callback)."""
+        if self.stop_signal is not None:
+            self._latched()
         self.nit += 1
         if self.callback is None:
             return
@@ -293,8 +343,15 @@ class Evaluator:
             stop = self.callback(info)
         except StopIteration:
             stop = True
+        except (OptframeError, StopRun):
+            raise
+        except Exception as exc:
+            name = getattr(self.callback, "__qualname__", None) or type(self.callback).__name__
+            raise CallbackError(f"{self.problem.name}: callback {name} raised {type(exc).__name__}: {exc} "
+                                f"at iteration {self.nit} (nfev = {self.nfev}"
+                                + (f", stage {self.stage!r})" if self.stage else ")")) from exc
         if stop:
-            raise CallbackStop("callback asked to stop")
+            raise self._stop(CallbackStop("callback asked to stop"))
 
     # ----------------------------------------------------------------- internals
     def _point(self, x: np.ndarray) -> np.ndarray:
@@ -304,10 +361,24 @@ class Evaluator:
         return x
 
     def _before(self, cost: int) -> None:
+        if self.stop_signal is not None:
+            self._latched()
         if self.nfev + cost > self.max_evals:
-            raise BudgetExhausted(f"evaluation budget of {self.max_evals} spent")
+            raise self._stop(BudgetExhausted(f"evaluation budget of {self.max_evals} spent"))
         if self.max_time is not None and time.perf_counter() > self._deadline:
-            raise TimeLimitReached(f"wall-time limit of {self.max_time} s reached")
+            raise self._stop(TimeLimitReached(f"wall-time limit of {self.max_time} s reached"))
+
+    def _stop(self, signal: StopRun) -> StopRun:
+        """Latch ``signal`` (the first one wins) and return it to be raised."""
+        if self.stop_signal is None:
+            self.stop_signal = signal
+        return signal
+
+    def _latched(self) -> None:
+        """The run has ended: raise the latched signal again (a plugin swallowed it)."""
+        signal = self.stop_signal
+        assert signal is not None
+        raise signal.with_traceback(None)
 
     @staticmethod
     def _single(values: Any) -> float:
@@ -387,7 +458,7 @@ class Evaluator:
     def _improve(self, x: np.ndarray, f: float, count: int) -> None:
         """A new best of the current scope, and perhaps of the whole run (scope_f >= best_f)."""
         if self._record(x, f, count) and f <= self.target:
-            raise TargetReached(f"target f <= {self.target!r} reached")
+            raise self._stop(TargetReached(f"target f <= {self.target!r} reached"))
 
     def _record(self, x: np.ndarray, f: float, count: int) -> bool:
         """Record a new scope best; returns whether it is also a new best of the run."""
@@ -448,13 +519,13 @@ class Evaluator:
         """NaN or -inf at ``x``: +inf under ``nonfinite="inf"`` (NaN only), else end the run."""
         if self.nonfinite == "inf" and f != -math.inf:
             return math.inf
-        raise NonFiniteStop(f"{self.problem.name}: objective returned {f} at x = {format_point(x)}", x.copy(), f)
+        raise self._stop(NonFiniteStop(f"{self.problem.name}: objective returned {f} at x = {format_point(x)}", x.copy(), f))
 
     def _check_gradient(self, x: np.ndarray, g: np.ndarray) -> None:
         if not math.isfinite(np.add.reduce(g)) and not np.isfinite(g).all():
-            raise NonFiniteStop(
+            raise self._stop(NonFiniteStop(
                 f"{self.problem.name}: gradient is not finite ({format_point(g)}) at x = {format_point(x)}", x.copy(), g
-            )
+            ))
 
     def _fd_gradient(self, x: np.ndarray) -> np.ndarray:
         """Central differences with steps that stay inside the bounds (one-sided at a bound).

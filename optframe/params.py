@@ -109,6 +109,8 @@ def _coerce(value: Any, tp: Any, who: str) -> Any:
 def _check_range(value: Any, f: dataclasses.Field, who: str) -> None:
     if not isinstance(value, (int, float)) or isinstance(value, bool):
         return
+    if not math.isfinite(value):  # 1e999 is inf: no parameter means anything at infinity
+        raise ParameterError(f"{who} = {value!r} is not a finite number")
     low, high = f.metadata.get("low"), f.metadata.get("high")
     lo_open, hi_open = f.metadata.get("low_open"), f.metadata.get("high_open")
     too_low = low is not None and (value <= low if lo_open else value < low)

@@ -254,6 +254,8 @@ class FunctionProblem(Problem):
             raise ObjectiveError(f"{self.name}: user function raised {type(exc).__name__}: {exc} at {where}", x) from exc
 
     def _scalar(self, value: Any, x: np.ndarray) -> float:
+        if value is None:  # np.asarray(None, dtype=float) is NaN: say what really happened
+            raise ShapeError(f"{self.name}: fun(x) returned None at x = {format_point(x)} (a missing return?)")
         try:
             return float(np.asarray(value, dtype=float).reshape(()))
         except (TypeError, ValueError) as exc:

@@ -31,6 +31,9 @@ STOP_REASONS = {
 class Result:
     """The outcome of a run; field names follow ``scipy.optimize.OptimizeResult``.
 
+    ``success`` is the framework's judge (never an algorithm's claim): the problem's test of
+    ``x`` when it knows its optimum (``f_star``), else ``fun <= target`` when a target was given,
+    else ``None`` (nothing can tell a global minimum; ``stop_reason`` says why the run ended).
     ``x`` and ``fun`` are the best point found and its value (over all stages), ``stages`` the
     per-stage results of a hybrid (empty for a single algorithm), ``trace`` an ``(m, 2)`` array
     of ``(nfev, best f)`` at each improvement.
@@ -41,7 +44,7 @@ class Result:
     nfev: int
     njev: int
     nit: int
-    success: bool
+    success: bool | None
     message: str
     time: float
     stop_reason: str
@@ -53,7 +56,7 @@ class Result:
     population_f: np.ndarray | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
-        self.success = bool(self.success)
+        self.success = None if self.success is None else bool(self.success)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data (lists, floats) for JSON and pandas rows; population omitted."""

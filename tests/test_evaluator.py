@@ -123,7 +123,7 @@ def test_minus_inf_always_stops():
 def test_minimize_reports_nonfinite_as_a_result_not_a_traceback():
     res = optframe.minimize(_nan_problem(float("nan")), method="random_search", seed=0, max_evals=500)
     assert res.stop_reason == "nonfinite"
-    assert res.success is False
+    assert res.success is None  # no known optimum: no judge (issue 14 item 2)
     assert "objective returned nan" in res.message
     assert np.all(np.isfinite(res.x))
 

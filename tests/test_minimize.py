@@ -20,7 +20,7 @@ def test_scalar_callable():
     assert res.nfev == 2000 and res.stop_reason == "budget"
     assert res.fun < 1e-2
     assert res.fun == sphere(res.x)
-    assert res.success is False  # no known optimum and the budget ended it
+    assert res.success is None  # no known optimum and no target: no judge, no claim (issue 14 item 2)
 
 
 def test_vectorised_callable_and_scipy_bounds():
