@@ -209,7 +209,7 @@ def test_cli_run_report_list_check(tmp_path, capsys):
     args = parser.parse_args(["study", "check", str(path)])
     assert args.func(args) == 0 and "is valid" in capsys.readouterr().out
     args = parser.parse_args(["study", "run", str(path), "--executor", "serial", "--store", str(store), "--report"])
-    assert args.func(args) == 0
+    assert args.func(args) == 3  # runs failed: the documented exit code (issue 14 item 12)
     out = capsys.readouterr()
     assert "8 runs, 8 run now" in out.err and "## Study `tiny`" in out.out and "Failed runs (4)" in out.out
     args = parser.parse_args(["study", "report", str(store), "--format", "csv"])

@@ -8,13 +8,18 @@ Each handler returns the exit code.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
 from ..cli import run_guarded
+
+#: Exit code of ``study run`` when runs of the study failed (they are stored with their error;
+#: ``--retry-failed`` runs them again). 2 is a usage or library error, 130 an interruption.
+EXIT_RUNS_FAILED = 3
 
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
@@ -37,7 +42,10 @@ def _help(parser: argparse.ArgumentParser) -> int:
 
 def _add_run(sub: Any) -> None:
     p = sub.add_parser("run", help="run a study or a suite of studies (resumes: stored runs are skipped), then "
-                                   "print the tables the study file names in report.print")
+                                   "print the tables the study file names in report.print",
+                       description="Exit codes: 0 every run succeeded as a run; 3 some runs failed (stored with "
+                                   "their error, counted on stderr); 2 an error (one line); 130 interrupted "
+                                   "(Ctrl-C or SIGTERM; stored runs are kept).")
     p.add_argument("file", help="study file (TOML), or a suite file (include = [...])")
     p.add_argument("--executor", choices=["serial", "process", "dask"], default="process",
                    help="where runs execute (default: process)")
@@ -70,7 +78,7 @@ def _add_report(sub: Any) -> None:
                    help="table format (default: markdown on stdout)")
     p.add_argument("--output", "-o", default=None, help="write the table to this file (required for parquet)")
     p.add_argument("--plots", default=None, metavar="DIR", help="write PNG plots to DIR")
-    p.add_argument("--targets", type=float, nargs="+", default=None,
+    p.add_argument("--targets", type=_tolerance, nargs="+", default=None,
                    help="success tolerances on |f - f*| (default: the study's targets)")
     p.add_argument("--printed", action="store_true",
                    help="only the tables the study files name in report.print (what `study run` prints)")
@@ -92,29 +100,72 @@ def _add_check(sub: Any) -> None:
     p.set_defaults(func=cmd_check)
 
 
+def _tolerance(text: str) -> float:
+    """A success tolerance on |f - f*|: a positive, finite number."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (value > 0 and value != float("inf")):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a positive finite tolerance on |f - f*|, e.g. 1e-6")
+    return value
+
+
 # ---------------------------------------------------------------------- handlers
+@contextlib.contextmanager
+def _stop_on_sigterm() -> Iterator[None]:
+    """SIGTERM (``timeout``, a batch scheduler, ``kill``) stops the run like Ctrl-C: the runner
+    terminates its workers, keeps every stored run and exits with 130. A second SIGTERM during
+    that cleanup ends the process at once (workers still die with it)."""
+    import signal
+
+    def stop(signum: int, frame: Any) -> None:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        raise KeyboardInterrupt
+
+    try:
+        previous = signal.signal(signal.SIGTERM, stop)
+    except ValueError:  # not the main thread (the command called from a thread): leave SIGTERM alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from .reports import print_report, report
     from .runner import run_study
     from .study import load_study
 
     study = load_study(args.file, repetitions=args.repetitions)
-    outcome = run_study(study, executor=args.executor, workers=args.workers, address=args.address,
-                        store=args.store, fresh=args.fresh, retry_failed=args.retry_failed, progress=args.progress)
+    with _stop_on_sigterm():
+        outcome = run_study(study, executor=args.executor, workers=args.workers, address=args.address,
+                            store=args.store, fresh=args.fresh, retry_failed=args.retry_failed,
+                            progress=args.progress)
     print(outcome, file=sys.stderr)
+    code = 0
+    if outcome.failed_total:
+        print(f"optframe: {outcome.failed_total} of {outcome.total} runs failed ({outcome.failed} in this session); "
+              f"their errors are in the store and the report; --retry-failed runs them again (exit code "
+              f"{EXIT_RUNS_FAILED})", file=sys.stderr)
+        code = EXIT_RUNS_FAILED
     if args.no_tables:
-        return 0
+        return code
     rep = report(args.file, store=outcome.store)
     if args.report:
         print_report(rep)
     else:
         sys.stdout.write(rep.printed_markdown())
-    return 0
+    return code
 
 
 def cmd_report(args: argparse.Namespace) -> int:
     from .reports import print_report, report
 
+    if args.plots is not None and Path(args.plots).exists() and not Path(args.plots).is_dir():
+        raise ValueError(f"--plots {args.plots}: exists and is not a folder (plots are written into a folder)")
     rep = report(args.source, study=args.study, store=args.store, targets=args.targets, plots=args.plots)
     if args.printed:
         text = rep.printed_markdown()

@@ -14,7 +14,19 @@ Executors yield records as runs finish; only the parent writes the store. Worker
 ``distributed``) receive tasks in chunks sized so that a chunk holds about 20 ms of work (one run
 per message when runs are slower), which keeps the per-run cost of the round trip small. A
 run that kills its worker process is found by re-running the runs that were in flight one at a
-time, and stored as a ``WorkerCrashed`` error.
+time, and stored as a ``WorkerCrashed`` error. On Dask, each worker runs its chunks in a child
+process of its own, so a run that kills its process kills that child, never the Dask worker: the
+worker finds the culprit the same way and returns the same records as the process executor
+(no worker restarts, no lost results, no hang). A chunk whose Dask worker is killed from
+outside is retried by Dask and, if it still fails, re-run alone.
+
+Workers never outlive the runner: each one watches the runner's process (a parent-death signal
+where Linux offers one, and a watchdog thread everywhere) and exits when it is gone, whether it
+was killed (SIGKILL, the OOM killer) or stopped. SIGTERM stops ``optframe study run`` like
+Ctrl-C: the workers are terminated, stored runs are kept, the exit code is 130.
+
+Runs are expanded lazily (a study's tasks are generated as the executor asks for them), and
+only one runner at a time works on a store (see :meth:`Store.lock`).
 
 Scripts that call :func:`run_study` with worker processes need the usual multiprocessing guard
 ``if __name__ == "__main__":`` (workers import the main script again); ``optframe study run``
@@ -23,12 +35,16 @@ needs nothing.
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
+import sqlite3
+import sys
+import threading
 import time
 import traceback
 from collections import deque
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
@@ -40,7 +56,7 @@ import numpy as np
 from ..errors import OptframeError
 from .plugins import load_plugins
 from .progress import Progress
-from .store import Store
+from .store import Store, StoreFullError, is_disk_full
 from .study import Study, Suite, load_study
 
 EXECUTORS = ("serial", "process", "dask")
@@ -98,15 +114,69 @@ class StudyRun:
 
 def expand(study: Study) -> list[RunTask]:
     """Every run of ``study``, problem-major (the order does not affect any result)."""
-    tasks = []
+    return list(iter_tasks(study))
+
+
+def iter_tasks(study: Study) -> Iterator[RunTask]:
+    """The runs of ``study`` one by one, in the order of :func:`expand`, never all in memory."""
     for a, p in study.pairs():
         stopping = tuple(sorted(study.stopping_for(a, p).items()))
         tags = tuple({**p.tags, **a.tags}.items())
         for rep in range(study.repetitions):
-            tasks.append(RunTask(study.name, a.label, p.label, rep, a.spec, p.spec, study.seed, stopping, tags,
-                                 study.plugins, study.start, study.start_points, study.success_atol,
-                                 study.nonfinite, p.x0))
-    return tasks
+            yield RunTask(study.name, a.label, p.label, rep, a.spec, p.spec, study.seed, stopping, tags,
+                          study.plugins, study.start, study.start_points, study.success_atol,
+                          study.nonfinite, p.x0)
+
+
+class TaskQueue:
+    """The runs still to hand out: a lazy iterator with a small look-ahead, used like a deque
+    (``popleft``, ``[0]``, ``extendleft``, truth, and ``len`` from a count known up front)."""
+
+    def __init__(self, tasks: Iterable[RunTask], size: int | None = None):
+        if size is None:
+            tasks = list(tasks)
+            size = len(tasks)
+        self._it = iter(tasks)
+        self._ahead: deque[RunTask] = deque()
+        self._size = size
+
+    @classmethod
+    def of(cls, tasks: Iterable[RunTask]) -> TaskQueue:
+        return tasks if isinstance(tasks, TaskQueue) else cls(tasks)
+
+    def _fill(self) -> bool:
+        if not self._ahead:
+            task = next(self._it, None)
+            if task is None:
+                return False
+            self._ahead.append(task)
+        return True
+
+    def __bool__(self) -> bool:
+        return self._fill()
+
+    def __len__(self) -> int:
+        return self._size
+
+    def __iter__(self) -> Iterator[RunTask]:
+        while self:
+            yield self.popleft()
+
+    def __getitem__(self, i: int) -> RunTask:
+        if i != 0 or not self._fill():
+            raise IndexError(i)
+        return self._ahead[0]
+
+    def popleft(self) -> RunTask:
+        if not self._fill():
+            raise IndexError("no runs left")
+        self._size -= 1
+        return self._ahead.popleft()
+
+    def extendleft(self, tasks: Iterable[RunTask]) -> None:
+        tasks = list(tasks)
+        self._size += len(tasks)
+        self._ahead.extendleft(tasks)
 
 
 # ---------------------------------------------------------------------- one run
@@ -180,16 +250,21 @@ def _start(task: RunTask, problem: Any) -> np.ndarray | None:
 def _fill(rec: dict[str, Any], result: Any) -> None:
     rec.update(
         x=np.asarray(result.x, dtype=float).tolist(), fun=float(result.fun), nfev=int(result.nfev),
-        njev=int(result.njev), nit=int(result.nit), success=bool(result.success), stop_reason=result.stop_reason,
+        njev=int(result.njev), nit=int(result.nit), success=_flag(result.success), stop_reason=result.stop_reason,
         message=result.message, time=float(result.time),
     )
     stages = result.stages or [result]
     rec["stages"] = [{"spec": s.method, "fun": float(s.fun), "nfev": int(s.nfev), "njev": int(s.njev),
-                      "nit": int(s.nit), "time": float(s.time), "stop_reason": s.stop_reason, "success": bool(s.success)}
+                      "nit": int(s.nit), "time": float(s.time), "stop_reason": s.stop_reason, "success": _flag(s.success)}
                      for s in stages]
     trace = np.asarray(result.trace, dtype=float).reshape(-1, 2)
     rec["trace_nfev"] = trace[:, 0].astype(np.int64).tolist()
     rec["trace_f"] = trace[:, 1].tolist()
+
+
+def _flag(success: bool | None) -> bool | None:
+    """``Result.success`` as stored: None (no judge: no known optimum and no target) stays None."""
+    return None if success is None else bool(success)
 
 
 def _plain(value: Any) -> Any:
@@ -243,7 +318,7 @@ class Chunker:
         s = self.stats.get(task.key[:3])
         return None if s is None or s[1] < self._KNOWN else max(s[0] / s[1], 1e-6)
 
-    def take(self, queue: deque[RunTask]) -> list[RunTask]:
+    def take(self, queue: Any) -> list[RunTask]:
         chunk = [queue.popleft()]
         used = self.estimate(chunk[0])
         while queue and used is not None and len(chunk) < _MAX_CHUNK:
@@ -256,7 +331,7 @@ class Chunker:
 
 
 # ---------------------------------------------------------------------- executors
-def run_serial(tasks: Sequence[RunTask], **_: Any) -> Iterator[dict[str, Any]]:
+def run_serial(tasks: Iterable[RunTask], **_: Any) -> Iterator[dict[str, Any]]:
     for task in tasks:
         yield execute_run(task)
 
@@ -271,47 +346,125 @@ def _mp_context() -> multiprocessing.context.BaseContext:
     return multiprocessing.get_context("spawn")
 
 
-def _init_worker(plugins: tuple[str, ...], started: Any) -> None:
+def _init_worker(plugins: tuple[str, ...], started: Any, runner: tuple[int, str | None]) -> None:
+    die_with(*runner)
     load_plugins(plugins)
     started.set()
 
 
-def run_processes(tasks: Sequence[RunTask], workers: int, plugins: Sequence[str] = (), **_: Any) -> Iterator[dict[str, Any]]:
+_WATCH_SECONDS = 0.2  # how often a worker looks for its runner
+
+
+def process_identity(pid: int) -> str | None:
+    """The start time of process ``pid`` (from /proc), which tells it from a later process that
+    reuses the number; None where /proc is not available."""
+    fields = _proc_stat(pid)
+    return None if fields is None else fields[19].decode()
+
+
+def _proc_stat(pid: int) -> list[bytes] | None:
+    """The fields of /proc/<pid>/stat after the command name (state first), or None."""
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as f:
+            return f.read().rsplit(b")", 1)[1].split()
+    except (OSError, IndexError):
+        return None
+
+
+def _alive(pid: int, identity: str | None) -> bool:
+    if identity is not None:  # /proc: a zombie (killed, not yet reaped) or a reused number is dead
+        fields = _proc_stat(pid)
+        return fields is not None and fields[0] not in (b"Z", b"X") and fields[19].decode() == identity
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def die_with(pid: int, identity: str | None) -> None:
+    """Make this (worker) process end when process ``pid`` (the runner) ends.
+
+    A forkserver worker's parent is the forkserver, which itself ends when the runner does; the
+    parent-death signal (Linux ``prctl(PR_SET_PDEATHSIG)``) kills the worker then. The watchdog
+    thread covers every other case (spawned workers, other systems, a forkserver kept alive)."""
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+            import signal
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
+        except (OSError, AttributeError):  # pragma: no cover - the watchdog still runs
+            pass
+
+    def watch() -> None:
+        while _alive(pid, identity):
+            time.sleep(_WATCH_SECONDS)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="optframe-runner-watchdog", daemon=True).start()
+
+
+def _terminate(executor: ProcessPoolExecutor) -> None:
+    """End the pool's workers now (the runner is stopping: their runs would be lost anyway)."""
+    for proc in list((getattr(executor, "_processes", None) or {}).values()):
+        with contextlib.suppress(Exception):
+            proc.terminate()
+
+
+def run_processes(tasks: Iterable[RunTask], workers: int, plugins: Sequence[str] = (), **_: Any) -> Iterator[dict[str, Any]]:
     """Local worker processes; a run that kills its worker is re-run alone and recorded as an error."""
     ctx = _mp_context()
     started = ctx.Event()  # set by the first worker that starts: tells a crash from a failed start
+    me = os.getpid()
+    runner = (me, process_identity(me))
 
     def pool(size: int) -> ProcessPoolExecutor:
-        return ProcessPoolExecutor(size, mp_context=ctx, initializer=_init_worker, initargs=(tuple(plugins), started))
+        return ProcessPoolExecutor(size, mp_context=ctx, initializer=_init_worker,
+                                   initargs=(tuple(plugins), started, runner))
 
-    queue = deque(tasks)
+    queue = TaskQueue.of(tasks)
     suspects: list[RunTask] = []
     while queue:
-        executor = pool(min(workers, len(queue)))
-        try:
+        executor = pool(max(1, min(workers, len(queue))))
+        with _pool_closed(executor):
             yield from _drain(executor.submit, queue, workers * _WINDOW_PER_WORKER, suspects)
-        finally:
-            executor.shutdown(wait=True, cancel_futures=True)
         if suspects and not started.is_set():
             raise RunnerError(_START_FAILED)
     for task in suspects:  # each alone, so a crash names its culprit
         executor = pool(1)
-        try:
-            yield executor.submit(execute_run, task).result()
-        except BrokenProcessPool:
-            yield crash_record(task, "WorkerCrashed", "the worker process died while running this run "
-                                                      "(killed, out of memory, or a crash in native code)")
-        finally:
-            executor.shutdown(wait=True, cancel_futures=True)
+        with _pool_closed(executor):
+            try:
+                rec = executor.submit(execute_run, task).result()
+            except BrokenProcessPool:
+                rec = crash_record(task, "WorkerCrashed", _CRASHED)
+            yield rec
 
 
+@contextlib.contextmanager
+def _pool_closed(executor: ProcessPoolExecutor) -> Iterator[None]:
+    """Shut the pool down when done; when the runner is stopping (an interrupt, SIGTERM, a full
+    disk, the consumer gone), terminate its workers first instead of waiting for their runs."""
+    try:
+        yield
+    except BaseException:
+        _terminate(executor)
+        executor.shutdown(wait=True, cancel_futures=True)
+        raise
+    executor.shutdown(wait=True, cancel_futures=True)
+
+
+_CRASHED = "the worker process died while running this run (killed, out of memory, or a crash in native code)"
 _START_FAILED = (
     "the worker processes died while starting, before any run: a study plugin that cannot be imported in a "
     "fresh interpreter, or a script that calls run_study() without `if __name__ == '__main__':` (worker "
     "processes import the main script again); see the workers' error above, or use executor='serial'")
 
 
-def _drain(submit: Callable[..., Future], queue: deque[RunTask], window: int,
+def _drain(submit: Callable[..., Future], queue: Any, window: int,
            suspects: list[RunTask]) -> Iterator[dict[str, Any]]:
     """Keep ``window`` chunks in flight; on a broken pool, move the in-flight runs to ``suspects``."""
     inflight: dict[Future, list[RunTask]] = {}
@@ -345,21 +498,32 @@ def _drain(submit: Callable[..., Future], queue: deque[RunTask], window: int,
             return
 
 
-def run_dask(tasks: Sequence[RunTask], workers: int, plugins: Sequence[str] = (), address: str | None = None,
+def run_dask(tasks: Iterable[RunTask], workers: int, plugins: Sequence[str] = (), address: str | None = None,
              **_: Any) -> Iterator[dict[str, Any]]:
-    """Dask distributed: the cluster at ``address``, or a local one on loopback."""
-    distributed = _import_distributed()
-    Client, LocalCluster, as_completed = distributed.Client, distributed.LocalCluster, distributed.as_completed
+    """Dask distributed: the cluster at ``address``, or a local one on loopback.
+
+    Each chunk runs in a child process of its Dask worker (:func:`execute_chunk_isolated`); the
+    local cluster's workers are started non-daemonic so that they may have one. A remote
+    cluster whose workers are daemonic runs chunks in the worker itself: a run that kills its
+    worker is then found by Dask's retries and a re-run alone."""
+    import dask
+
+    # read by the nanny at every worker (re)start, so it holds for the whole run
+    with dask.config.set({"distributed.worker.daemon": False}):
+        yield from _run_dask(_import_distributed(), TaskQueue.of(tasks), workers, address)
+
+
+def _run_dask(distributed: Any, queue: TaskQueue, workers: int, address: str | None) -> Iterator[dict[str, Any]]:
     import logging
 
     cluster = None
     try:
         if address:
-            client = Client(address, timeout="30s")
+            client = distributed.Client(address, timeout="30s")
         else:
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                   dashboard_address=None, silence_logs=logging.ERROR)
-            client = Client(cluster)
+            cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                               host="127.0.0.1", dashboard_address=None, silence_logs=logging.ERROR)
+            client = distributed.Client(cluster)
     except (OSError, TimeoutError) as exc:
         if cluster is not None:
             cluster.close()
@@ -367,11 +531,73 @@ def run_dask(tasks: Sequence[RunTask], workers: int, plugins: Sequence[str] = ()
     try:
         # a remote cluster's size is its own, not this machine's core count
         slots = sum(client.nthreads().values()) if address else workers
-        yield from _drain_dask(client, as_completed, deque(tasks), max(1, slots) * _WINDOW_PER_WORKER)
+        suspects: list[RunTask] = []
+        yield from _drain_dask(client, distributed.as_completed, queue, max(1, slots) * _WINDOW_PER_WORKER, suspects)
+        for task in suspects:  # each alone, nothing else in flight: a crash names its culprit
+            yield _dask_alone(client, task)
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _dask_alone(client: Any, task: RunTask) -> dict[str, Any]:
+    from distributed import KilledWorker
+
+    fut = client.submit(execute_chunk_isolated, [task], pure=False)
+    try:
+        return fut.result()[0]
+    except KilledWorker:
+        return crash_record(task, "WorkerCrashed", _CRASHED)  # the same record as the process executor's
+    finally:
+        fut.release()
+
+
+# A Dask worker's child process (one per worker process, made on first use, replaced after a crash).
+_child: dict[str, ProcessPoolExecutor] = {}
+
+
+def execute_chunk_isolated(tasks: Sequence[RunTask]) -> list[dict[str, Any]]:
+    """Run a chunk in a child process of this (Dask worker) process; a run that kills the child
+    is found by re-running the chunk's runs one at a time, and recorded as ``WorkerCrashed``.
+    In a daemonic worker, which may not have children, the chunk runs here instead."""
+    try:
+        return _child_pool(tasks).submit(execute_chunk, tasks).result()
+    except _NoChildren:
+        return execute_chunk(tasks)
+    except BrokenProcessPool:
+        _drop_child()
+    records = []
+    for task in tasks:
+        try:
+            records.append(_child_pool(tasks).submit(execute_run, task).result())
+        except BrokenProcessPool:
+            _drop_child()
+            records.append(crash_record(task, "WorkerCrashed", _CRASHED))
+    return records
+
+
+class _NoChildren(Exception):
+    pass
+
+
+def _child_pool(tasks: Sequence[RunTask]) -> ProcessPoolExecutor:
+    pool = _child.get("pool")
+    if pool is None:
+        if multiprocessing.current_process().daemon:
+            raise _NoChildren
+        ctx = _mp_context()
+        me = os.getpid()
+        plugins = tuple(dict.fromkeys(p for t in tasks for p in t.plugins))
+        pool = _child["pool"] = ProcessPoolExecutor(1, mp_context=ctx, initializer=_init_worker,
+                                                    initargs=(plugins, ctx.Event(), (me, process_identity(me))))
+    return pool
+
+
+def _drop_child() -> None:
+    pool = _child.pop("pool", None)
+    if pool is not None:
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _import_distributed() -> Any:
@@ -382,7 +608,9 @@ def _import_distributed() -> Any:
     return distributed
 
 
-def _drain_dask(client: Any, as_completed: Any, queue: deque[RunTask], window: int) -> Iterator[dict[str, Any]]:
+def _drain_dask(client: Any, as_completed: Any, queue: TaskQueue, window: int,
+                suspects: list[RunTask]) -> Iterator[dict[str, Any]]:
+    """Keep ``window`` chunks in flight; a chunk whose worker died goes to ``suspects``."""
     from distributed import KilledWorker
 
     inflight: dict[str, list[RunTask]] = {}
@@ -392,7 +620,7 @@ def _drain_dask(client: Any, as_completed: Any, queue: deque[RunTask], window: i
     def submit_more() -> None:
         while queue and len(inflight) < window:
             chunk = chunker.take(queue)
-            fut = client.submit(execute_chunk, chunk, pure=False)
+            fut = client.submit(execute_chunk_isolated, chunk, pure=False)
             inflight[fut.key] = chunk
             ac.add(fut)
 
@@ -401,9 +629,9 @@ def _drain_dask(client: Any, as_completed: Any, queue: deque[RunTask], window: i
         chunk = inflight.pop(fut.key)
         try:
             records = fut.result()
-        except KilledWorker as exc:
-            records = [crash_record(t, "WorkerCrashed", f"the Dask worker died while running this run: {exc}")
-                       for t in chunk]
+        except KilledWorker:
+            records = []
+            suspects.extend(chunk)
         fut.release()
         for rec in records:
             chunker.seen(rec)
@@ -455,26 +683,43 @@ def run_study(
         _import_distributed()  # before the store is touched
     workers = _workers(workers)
     t0 = time.perf_counter()
-    with Store(store or study.default_store) as db:
-        tasks: list[RunTask] = []
-        skipped = failed_before = 0
-        for part in study.studies:
-            db.begin(part, fresh=fresh, retry_failed=retry_failed)
-            finished = db.finished(part.name)
-            tasks += [t for t in expand(part) if (t.algorithm, t.problem, t.repetition) not in finished]
-            skipped += len(finished)
-            failed_before += db.failed_count(part.name)
-        plugins = tuple(dict.fromkeys(p for part in study.studies for p in part.plugins))
-        run = _pick(executor, tasks)
-        done = failed = 0
-        with Progress(study.n_runs, skipped, failed_before, enabled=progress) as bar:
-            for rec in run(tasks, workers=workers, plugins=plugins, address=address):
-                db.write(rec)
-                done += 1
-                failed += rec.get("error_type") is not None
-                bar.update(rec.get("error_type") is not None)
-        return StudyRun(study.name, db.path, study.n_runs, skipped, done, failed, failed_before + failed,
-                        time.perf_counter() - t0)
+    path = Path(store or study.default_store)
+    with Store(path) as db, db.lock():
+        try:
+            return _run_into(db, study, executor, workers, address, fresh, retry_failed, progress, t0)
+        except sqlite3.Error as exc:
+            if not is_disk_full(exc):
+                raise
+            raise StoreFullError(f"{db.path}: the disk is full ({exc}); {db.count()} runs are stored and kept "
+                                 "(every stored run is complete); free some space and run the same command "
+                                 "again to resume") from None
+
+
+def _run_into(db: Store, study: Study | Suite, executor: str, workers: int, address: str | None, fresh: bool,
+              retry_failed: bool, progress: bool | None, t0: float) -> StudyRun:
+    """The body of :func:`run_study`, with the store open and locked."""
+    parts: list[Iterator[RunTask]] = []
+    skipped = failed_before = pending = 0
+    for part in study.studies:
+        db.begin(part, fresh=fresh, retry_failed=retry_failed)
+        finished = db.finished(part.name)
+        parts.append(t for t in iter_tasks(part) if (t.algorithm, t.problem, t.repetition) not in finished)
+        skipped += len(finished)
+        pending += max(0, part.n_runs - len(finished))
+        failed_before += db.failed_count(part.name)
+    tasks = TaskQueue((t for tasks in parts for t in tasks), size=pending)
+    plugins = tuple(dict.fromkeys(p for part in study.studies for p in part.plugins))
+    run = _pick(executor, tasks)
+    done = failed = 0
+    with Progress(study.n_runs, skipped, failed_before, enabled=progress) as bar, \
+            contextlib.closing(run(tasks, workers=workers, plugins=plugins, address=address)) as records:
+        for rec in records:
+            db.write(rec)
+            done += 1
+            failed += rec.get("error_type") is not None
+            bar.update(rec.get("error_type") is not None)
+    return StudyRun(study.name, db.path, study.n_runs, skipped, done, failed, failed_before + failed,
+                    time.perf_counter() - t0)
 
 
 def _workers(workers: int | None) -> int:
@@ -485,7 +730,7 @@ def _workers(workers: int | None) -> int:
     return workers
 
 
-def _pick(executor: str, tasks: Sequence[RunTask]) -> Callable[..., Iterator[dict[str, Any]]]:
+def _pick(executor: str, tasks: TaskQueue) -> Callable[..., Iterator[dict[str, Any]]]:
     if not tasks:  # nothing to do: no pool or cluster to start
         return run_serial
     return {"serial": run_serial, "process": run_processes, "dask": run_dask}[executor]

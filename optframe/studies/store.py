@@ -10,12 +10,23 @@ Each run (its row and its trace) is written in one transaction the moment it arr
 process killed at any point leaves every run either complete or absent; the primary key makes
 a run impossible to store twice. ``synchronous=NORMAL`` under WAL keeps every committed
 transaction across a killed process (only a power cut may lose the last ones).
+
+One runner at a time: ``study run`` holds an exclusive lock (:meth:`Store.lock`, an ``flock``
+on ``<store>.lock`` holding the runner's PID) while it works; a second runner is refused with
+the holder's PID. The kernel releases the lock when its holder dies, so a killed runner
+leaves no stale lock. A full disk ends the run with :class:`StoreFullError` (every stored run
+is complete; resuming after freeing space gives the same store). Reports and listings open
+the store read-only (``mode=ro``, or ``immutable=1`` when even SQLite's shared-memory file
+cannot be made), so a store on a read-only medium can be read.
 """
 
 from __future__ import annotations
 
+import errno
 import json
 import math
+import os
+import socket
 import sqlite3
 import time
 from collections.abc import Iterable, Iterator
@@ -65,38 +76,127 @@ class StudyChangedError(StoreError):
     """The store holds runs of a study with the same name but different content."""
 
 
+class StoreLockedError(StoreError):
+    """Another runner is working on the store."""
+
+
+class StoreFullError(StoreError):
+    """The disk holding the store is full; every stored run is kept."""
+
+
+def is_disk_full(exc: BaseException) -> bool:
+    """Whether ``exc`` is SQLite's "database or disk is full" (or the OS's ENOSPC)."""
+    if isinstance(exc, OSError):
+        return exc.errno in (errno.ENOSPC, errno.EDQUOT)
+    code = getattr(exc, "sqlite_errorcode", None)
+    if code is not None:
+        return code & 0xFF == sqlite3.SQLITE_FULL
+    return "disk is full" in str(exc) or "database or disk is full" in str(exc)
+
+
 class Store:
     """A study store at ``path``; ``create=False`` refuses a missing file (for reports)."""
 
     def __init__(self, path: str | Path, *, create: bool = True):
         self.path = Path(path)
+        self.read_only = not create
+        self._lock_file: Any = None
         if not create and not self.path.is_file():
             raise StoreError(f"no study store at {self.path}")
         if create:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
+            try:
+                self.path.parent.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                raise StoreError(f"cannot create the folder of the store {self.path}: {exc.strerror or exc}") from None
         try:
-            self.db = sqlite3.connect(str(self.path), isolation_level=None, timeout=30.0)
-            self.db.execute("PRAGMA journal_mode=WAL")
-            self.db.execute("PRAGMA synchronous=NORMAL")
+            self.db = self._connect_read_only() if not create else self._connect()
             self._init_schema(create)
         except sqlite3.DatabaseError as exc:
+            if create and is_disk_full(exc):
+                raise StoreFullError(f"{self.path}: the disk is full ({exc}); nothing was written") from None
+            if create and "readonly" in str(exc).replace(" ", "").lower():
+                raise StoreError(f"{self.path} cannot be written ({exc}): give a --store in a writable place "
+                                 "(reports and listings read it as it is)") from None
             raise StoreError(f"{self.path} is not a usable study store: {exc}") from None
+
+    def _connect(self) -> sqlite3.Connection:
+        try:
+            db = sqlite3.connect(str(self.path), isolation_level=None, timeout=30.0)
+        except sqlite3.OperationalError as exc:
+            raise StoreError(f"cannot open the store {self.path} for writing: {exc}") from None
+        db.execute("PRAGMA journal_mode=WAL")
+        db.execute("PRAGMA synchronous=NORMAL")
+        return db
+
+    def _connect_read_only(self) -> sqlite3.Connection:
+        """Read-only: ``mode=ro`` (which needs the WAL's shared-memory file, made if missing),
+        else ``immutable=1`` where even that cannot be made (a read-only folder or medium, where
+        no runner can be writing)."""
+        uri = self.path.resolve().as_uri()
+        try:
+            db = sqlite3.connect(f"{uri}?mode=ro", uri=True, isolation_level=None, timeout=30.0)
+            db.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()
+            return db
+        except sqlite3.OperationalError:
+            return sqlite3.connect(f"{uri}?immutable=1", uri=True, isolation_level=None)
 
     def _init_schema(self, create: bool) -> None:
         tables = {r[0] for r in self.db.execute("SELECT name FROM sqlite_master WHERE type='table'")}
         if not create and "runs" not in tables:
             raise StoreError(f"{self.path} is not a study store (no runs table)")
+        if not create and {"meta", "studies", "traces"} <= tables:  # read as it is: nothing to create
+            self._check_version()
+            return
         with self.transaction():
             # statement by statement: executescript() would commit the open transaction
             for statement in filter(str.strip, _SCHEMA.split(";")):
                 self.db.execute(statement)
             self.db.execute("INSERT OR IGNORE INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
+        self._check_version()
+
+    def _check_version(self) -> None:
         version = self.db.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()[0]
         if int(version) != SCHEMA_VERSION:
             raise StoreError(f"{self.path} has store schema version {version}; this optframe reads version {SCHEMA_VERSION}")
 
     def close(self) -> None:
         self.db.close()
+
+    def count(self, study: str | None = None) -> int:
+        """Runs stored (of ``study``, or of every study)."""
+        where, args = ("WHERE study=?", (study,)) if study else ("", ())
+        return self.db.execute(f"SELECT COUNT(*) FROM runs {where}", args).fetchone()[0]
+
+    @contextmanager
+    def lock(self) -> Iterator[None]:
+        """Hold the store's runner lock (``<store>.lock``) or raise :class:`StoreLockedError`
+        naming the runner that holds it. Where ``fcntl`` does not exist (Windows) nothing is locked."""
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover - not on POSIX
+            yield
+            return
+        path = self.path.with_name(self.path.name + ".lock")
+        try:
+            f = open(path, "a+", encoding="utf-8")
+        except OSError as exc:
+            raise StoreError(f"cannot create the lock file {path} of the store: {exc.strerror or exc}") from None
+        try:
+            try:
+                fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                f.seek(0)
+                holder = f.read().strip() or "unknown"
+                raise StoreLockedError(
+                    f"{self.path} is in use by another `study run` ({holder}); wait for it to finish or stop it "
+                    "(two runners on one store would compute the same runs twice)") from None
+            f.seek(0)
+            f.truncate()
+            f.write(f"PID {os.getpid()} on {socket.gethostname()}, since {time.strftime('%Y-%m-%d %H:%M:%S')}\n")
+            f.flush()
+            yield
+        finally:
+            f.close()  # releases the lock (the kernel does the same when the holder dies)
 
     def __enter__(self) -> Store:
         return self

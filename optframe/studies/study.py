@@ -92,6 +92,10 @@ SUITE_KEYS = ("name", "description", "include")
 ENTRY_KEYS = ("label", "spec", "stopping", "tags", "grid", "x0", "problems")
 STOPPING_KEYS = ("max_evals", "max_iter", "gtol", "target", "target_gap", "max_time")
 DEFAULT_TARGETS = (1e-1, 1e-3, 1e-6)
+#: Size limits: far above any real study, far below what exhausts a machine (a study's runs are
+#: expanded lazily, but the store and the reports hold one row per run).
+MAX_REPETITIONS = 100_000
+MAX_RUNS = 10_000_000
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.\-]*\Z")
 
 
@@ -254,8 +258,10 @@ def _parse(text: str, path: str, repetitions: int | None, seen: tuple[Path, ...]
     data.update(overrides or {})
     variant = ""
     if repetitions is not None:
-        if isinstance(repetitions, bool) or not isinstance(repetitions, int) or repetitions < 1:
-            raise StudyError(path, [("repetitions", f"override {repetitions!r} must be an integer >= 1")])
+        if (isinstance(repetitions, bool) or not isinstance(repetitions, int) or not
+                1 <= repetitions <= MAX_REPETITIONS):
+            raise StudyError(path, [("repetitions", f"override {repetitions!r} must be an integer in "
+                                                    f"[1, {MAX_REPETITIONS}]")])
         variant = f"-r{repetitions}"
     if "include" in data:
         return _suite(path, text, data, repetitions, seen, variant)
@@ -336,7 +342,7 @@ class _Validator:
                 self.fail(key, suggest(key, TOP_KEYS, "key"))
         name = self.name(d.get("name"))
         seed = self.integer("seed", d.get("seed", 0), low=0)
-        reps = self.integer("repetitions", d.get("repetitions", 1), low=1)
+        reps = self.integer("repetitions", d.get("repetitions", 1), low=1, high=MAX_REPETITIONS)
         targets = self.targets(d.get("targets", list(DEFAULT_TARGETS)))
         start = self.choice("start", d.get("start", "none"), ("none", "uniform"))
         start_points = self.integer("start_points", d.get("start_points", 1), low=1)
@@ -348,6 +354,7 @@ class _Validator:
         algorithms = self.entries("algorithms", d.get("algorithms"))
         problems = self.entries("problems", d.get("problems"))
         self.check_only(algorithms, problems)
+        self.check_size(algorithms, problems, reps)
         report = parse_report(d.get("report"), self.fail)
         f_stars: dict[str, float | None] = {}
         if self.plugins_ok:  # without its plugins, every name they register would be reported unknown
@@ -367,6 +374,12 @@ class _Validator:
             if a.only is not None and problems and not any(a.runs_on(p) for p in problems):
                 self.fail(f"{a.key}.problems", "runs on no problem")
 
+    def check_size(self, algorithms: tuple[Entry, ...], problems: tuple[Entry, ...], reps: int) -> None:
+        pairs = sum(a.runs_on(p) for a in algorithms for p in problems)
+        if pairs * reps > MAX_RUNS:
+            self.fail("repetitions", f"{pairs} pairs x {reps} repetitions = {pairs * reps} runs is more than "
+                                     f"{MAX_RUNS}: split the study")
+
     def name(self, value: Any) -> str:
         if value is None:
             self.fail("name", "missing: every study needs a name (it names the store results/<name>.sqlite)")
@@ -378,9 +391,9 @@ class _Validator:
         return ""
 
     # ------------------------------------------------------------------ scalars
-    def integer(self, key: str, value: Any, low: int) -> int:
-        if isinstance(value, bool) or not isinstance(value, int) or value < low:
-            self.fail(key, f"{value!r} must be an integer >= {low}")
+    def integer(self, key: str, value: Any, low: int, high: int | None = None) -> int:
+        if isinstance(value, bool) or not isinstance(value, int) or value < low or (high is not None and value > high):
+            self.fail(key, f"{value!r} must be an integer >= {low}" + (f" and <= {high}" if high is not None else ""))
             return low
         return value
 
