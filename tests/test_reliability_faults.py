@@ -193,15 +193,14 @@ def _crash_study(tmp_path: Path, repetitions: int) -> Path:
     return _write(tmp_path, sp.study_text("crashy", repetitions=repetitions, algorithms=CRASHING), "crashy.toml")
 
 
-def _dask_attempt(path: Path, store: Path, timeout: float) -> float:
+def _dask_attempt(path: Path, store: Path, timeout: float) -> tuple[float, subprocess.CompletedProcess]:
     t0 = time.perf_counter()
     try:
         done = subprocess.run(_cmd("run", str(path), "--store", str(store), "--executor", "dask", "--workers", "2",
                                    "--no-progress", "--no-tables"), capture_output=True, text=True, timeout=timeout)
     except subprocess.TimeoutExpired:
         pytest.fail(f"the Dask run hung (no end after {timeout:.0f} s)")
-    assert done.returncode == 3, done.stderr  # runs failed: the documented exit code
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, done
 
 
 def _crashed(store: Path) -> list[tuple]:
@@ -219,9 +218,11 @@ def _dask_matches_the_process_executor(tmp_path: Path, repetitions: int, attempt
     times = []
     for i in range(attempts):
         store = tmp_path / f"dask{i}.sqlite"
-        times.append(_dask_attempt(path, store, timeout=240))
-        assert _crashed(store) == expected
+        seconds, done = _dask_attempt(path, store, timeout=240)
+        times.append(seconds)
+        assert _crashed(store) == expected, done.stderr
         assert sp.snapshot(store) == sp.snapshot(reference)  # the same records as the process executor
+        assert done.returncode == 3, done.stderr  # runs failed: the documented exit code
     if attempts > 1:  # every attempt within 3x the time of a Dask run of the same study without crashes
         calm = _write(tmp_path, sp.study_text("calm", repetitions=repetitions, algorithms=CRASHING.split(
             "[[algorithms]]\nlabel = \"crash\"")[0]), "calm.toml")
@@ -230,6 +231,7 @@ def _dask_matches_the_process_executor(tmp_path: Path, repetitions: int, attempt
                             "--workers", "2", "--no-progress", "--no-tables"), check=True, capture_output=True,
                        timeout=240)
         normal = time.perf_counter() - t0
+        print(f"Dask attempts with crashing runs: {', '.join(f'{t:.1f}' for t in times)} s; without: {normal:.1f} s")
         assert max(times) <= 3 * normal, (times, normal)
 
 
