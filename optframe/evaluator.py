@@ -349,7 +349,9 @@ class Evaluator:
             name = getattr(self.callback, "__qualname__", None) or type(self.callback).__name__
             raise CallbackError(f"{self.problem.name}: callback {name} raised {type(exc).__name__}: {exc} "
                                 f"at iteration {self.nit} (nfev = {self.nfev}"
-                                + (f", stage {self.stage!r})" if self.stage else ")")) from exc
+                                + (f", stage {self.stage!r}" if self.stage else "")
+                                + "); optframe calls callback(info) with an optframe.IterationInfo (info.x, "
+                                  "info.fun, info.nit, info.nfev), not scipy's xk") from exc
         if stop:
             raise self._stop(CallbackStop("callback asked to stop"))
 
