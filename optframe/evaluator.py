@@ -134,8 +134,8 @@ class Evaluator:
             raise ValueError(f"nonfinite must be 'stop' or 'inf', got {nonfinite!r}")
         if max_evals is not None and (isinstance(max_evals, bool) or not isinstance(max_evals, int) or max_evals < 1):
             raise ValueError(f"max_evals must be a positive integer, got {max_evals!r}")
-        if max_time is not None and not max_time > 0:
-            raise ValueError(f"max_time must be a positive number of seconds, got {max_time!r}")
+        if max_time is not None and not 0 < max_time < math.inf:
+            raise ValueError(f"max_time must be a positive finite number of seconds, got {max_time!r}")
         self.problem = problem
         self.n = problem.n
         self.lower, self.upper = problem.bounds

@@ -103,10 +103,10 @@ class Stopping:
                 raise ValueError(f"{name} must be a positive integer, got {v!r}")
         for name in ("gtol", "max_time"):
             v = getattr(self, name)
-            if v is not None and not (isinstance(v, (int, float)) and v > 0):
-                raise ValueError(f"{name} must be a positive number, got {v!r}")
-        if self.target is not None and not (isinstance(self.target, (int, float)) and not math.isnan(self.target)):
-            raise ValueError(f"target must be a number, got {self.target!r}")
+            if v is not None and not (isinstance(v, (int, float)) and not isinstance(v, bool) and 0 < v < math.inf):
+                raise ValueError(f"{name} must be a positive number (finite), got {v!r}")
+        if self.target is not None and not (isinstance(self.target, (int, float)) and math.isfinite(self.target)):
+            raise ValueError(f"target must be a finite number, got {self.target!r}")
 
     def iteration_cap(self, own: int | None) -> int | None:
         """The effective iteration cap of a stage whose own limit is ``own``."""

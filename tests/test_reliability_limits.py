@@ -234,3 +234,14 @@ def test_a_raising_callback_is_wrapped_naming_the_callback():
 
     with pytest.raises(CallbackError, match=r"callback .*watcher raised KeyError: 'oops' at iteration 1"):
         optframe.minimize(lambda x: float(x @ x), [(-1, 1)] * 2, seed=0, callback=watcher)
+
+
+@pytest.mark.parametrize("rule, value, message", [
+    ("max_time", float("inf"), r"max_time must be a positive number \(finite\), got inf"),
+    ("gtol", float("inf"), r"gtol must be a positive number \(finite\), got inf"),
+    ("target", float("inf"), r"target must be a finite number, got inf"),
+    ("target", float("-inf"), r"target must be a finite number, got -inf"),
+])
+def test_non_finite_stopping_rules_are_refused(rule, value, message):
+    with pytest.raises(ValueError, match=message):
+        optframe.minimize(lambda x: float(x @ x), [(-1, 1)] * 2, **{rule: value})
