@@ -326,8 +326,8 @@ class Evaluator:
         self.njev += 1
         self._settle(x, f)
         if not math.isfinite(r.sum() + J.sum()) and not (np.isfinite(r).all() and np.isfinite(J).all()):
-            raise self._stop(NonFiniteStop(
-                f"{self.problem.name}: residuals or their Jacobian are not finite at x = {format_point(x)}", x.copy(), r))
+            message = f"{self.problem.name}: residuals or their Jacobian are not finite at x = {format_point(x)}"
+            raise self._stop(NonFiniteStop(message, x.copy(), r))
         return r, J
 
     def iteration(self, x: np.ndarray | None = None, fun: float | None = None) -> None:
@@ -521,7 +521,8 @@ class Evaluator:
         """NaN or -inf at ``x``: +inf under ``nonfinite="inf"`` (NaN only), else end the run."""
         if self.nonfinite == "inf" and f != -math.inf:
             return math.inf
-        raise self._stop(NonFiniteStop(f"{self.problem.name}: objective returned {f} at x = {format_point(x)}", x.copy(), f))
+        message = f"{self.problem.name}: objective returned {f} at x = {format_point(x)}"
+        raise self._stop(NonFiniteStop(message, x.copy(), f))
 
     def _check_gradient(self, x: np.ndarray, g: np.ndarray) -> None:
         if not math.isfinite(np.add.reduce(g)) and not np.isfinite(g).all():

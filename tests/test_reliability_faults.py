@@ -351,7 +351,8 @@ def test_plots_into_an_existing_file_is_a_clear_error(tmp_path, capsys):
     taken = tmp_path / "taken.png"
     taken.write_text("not a folder")
     code, _, err = _main(capsys, "report", str(store), "--plots", str(taken))
-    assert code == 2 and err == f"optframe: error: --plots {taken}: exists and is not a folder (plots are written into a folder)\n"
+    assert code == 2
+    assert err == f"optframe: error: --plots {taken}: exists and is not a folder (plots are written into a folder)\n"
 
 
 # ---------------------------------------------------------------------- item 12: exit code for failed runs
@@ -393,8 +394,8 @@ def test_too_many_runs_in_total_are_refused(tmp_path):
 [[algorithms]]
 label = "rs b={b}"
 spec = "random_search(batch={b})"
-grid = { b = [%s] }
-''' % ", ".join(str(b) for b in range(1, 201))
+grid = { b = [BATCHES] }
+'''.replace("BATCHES", ", ".join(str(b) for b in range(1, 201)))
     path = _write(tmp_path, sp.study_text("wide", repetitions=100_000, algorithms=grid))
     with pytest.raises(StudyError, match=r"400 pairs x 100000 repetitions = 40000000 runs is more than 10000000"):
         load_study(path)
