@@ -141,6 +141,8 @@ def _check_range(value: Any, f: dataclasses.Field[Any], who: str) -> None:
         return
     if not isinstance(value, (int, float)) or isinstance(value, bool):
         return
+    if not math.isfinite(value):  # 1e999 is inf: no parameter means anything at infinity
+        raise ParameterError(f"{who} = {value!r} is not a finite number")
     low, high = f.metadata.get("low"), f.metadata.get("high")
     lo_open, hi_open = f.metadata.get("low_open"), f.metadata.get("high_open")
     too_low = low is not None and (value <= low if lo_open else value < low)

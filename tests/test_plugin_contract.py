@@ -57,7 +57,8 @@ def test_a_declared_stop_reason_has_a_category():
     res = optframe.minimize(problem, method=Swarm(m=5), seed=0, max_evals=50)
     assert res.stop_reason == "swarm_collapsed" and res.nfev == 5
     assert res.message.startswith("the swarm collapsed to one point: weights (0.5, 0.5)")
-    assert res.success  # converged, and the problem has no judge of its own
+    # the category says how the stage ended; without a judge there is no success claim either way
+    assert res.success is None
 
 
 def test_an_undeclared_stop_reason_lists_the_valid_ones():
