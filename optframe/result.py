@@ -114,6 +114,9 @@ CONVERGED: AbstractSet[str] = _Converged()
 class Result:
     """The outcome of a run; field names follow ``scipy.optimize.OptimizeResult``.
 
+    ``success`` is the framework's judge (never an algorithm's claim): the problem's test of
+    ``x`` when it knows its optimum (``f_star``), else ``fun <= target`` when a target was given,
+    else ``None`` (nothing can tell a global minimum; ``stop_reason`` says why the run ended).
     ``x`` and ``fun`` are the best point found and its value (over all stages), ``stages`` the
     per-stage results of a hybrid (empty for a single algorithm), ``trace`` an ``(m, 2)`` array
     of ``(nfev, best f)`` at each improvement.
@@ -124,7 +127,7 @@ class Result:
     nfev: int
     njev: int
     nit: int
-    success: bool
+    success: bool | None
     message: str
     time: float
     stop_reason: str
@@ -136,7 +139,7 @@ class Result:
     population_f: np.ndarray | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
-        self.success = bool(self.success)
+        self.success = None if self.success is None else bool(self.success)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data (lists, floats) for JSON and pandas rows; population omitted."""
@@ -183,10 +186,10 @@ class Stopping:
                 raise ValueError(f"{name} must be a positive integer, got {v!r}")
         for name in ("gtol", "max_time"):
             v = getattr(self, name)
-            if v is not None and not (isinstance(v, (int, float)) and v > 0):
-                raise ValueError(f"{name} must be a positive number, got {v!r}")
-        if self.target is not None and not (isinstance(self.target, (int, float)) and not math.isnan(self.target)):
-            raise ValueError(f"target must be a number, got {self.target!r}")
+            if v is not None and not (isinstance(v, (int, float)) and not isinstance(v, bool) and 0 < v < math.inf):
+                raise ValueError(f"{name} must be a positive number (finite), got {v!r}")
+        if self.target is not None and not (isinstance(self.target, (int, float)) and math.isfinite(self.target)):
+            raise ValueError(f"target must be a finite number, got {self.target!r}")
 
     def iteration_cap(self, own: int | None) -> int | None:
         """The effective iteration cap of a stage whose own limit is ``own``."""

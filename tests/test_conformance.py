@@ -21,6 +21,7 @@ import pytest
 
 import optframe
 from optframe import testing
+from optframe.extras import available
 from optframe.problems.hedar import FAMILY as HEDAR
 from optframe.registry import algorithms, problems
 
@@ -36,6 +37,10 @@ NAMES = algorithms.names()
 @pytest.mark.parametrize("check", list(testing.ALGORITHM_CHECKS))
 @pytest.mark.parametrize("name", NAMES)
 def test_algorithm_conforms(name, check):
+    # A plugin whose optional package (an extra, e.g. pycma for ``cma``) is missing is skipped.
+    missing = [m for m in getattr(algorithms.get(name), "requires", ()) if not available(m)]
+    if missing:
+        pytest.skip(f"{name} needs {', '.join(missing)}")
     testing.ALGORITHM_CHECKS[check](name)
 
 

@@ -33,6 +33,13 @@ A study file looks like this::
     x0 = [0.5, 0.5, 0.5, 0.5, 0.5]       # problems only: a fixed start point (or population),
                                          # used instead of `start`
 
+A COCO-style suite is one problem entry: ``suite = { name = "bbob", functions = "1-24",
+dimensions = [2, 5, 10, 20], instances = "1-5" }`` expands to the 480 problems
+``bbob:f{function}(n={n}, instance={instance})`` labelled ``bbob-f{function}-{n}d-i{instance}``
+(tags and placeholders ``function``, ``n``, ``instance``, and COCO's function ``group`` for
+BBOB); a dimension may be a table with names
+of its own, ``{ n = 5, max_evals = 5000 }``, for per-dimension settings.
+
 ``algorithms`` and ``problems`` may also be plain spec strings (the label is then the spec).
 A string value in ``stopping`` or ``tags`` that is exactly ``"{name}"`` takes the grid value
 with its type (``stopping = { target_gap = "{tol}" }``).
@@ -89,9 +96,18 @@ else:  # pragma: no cover - exercised on Python 3.10 only
 TOP_KEYS = ("name", "description", "seed", "repetitions", "targets", "plugins", "start", "start_points",
             "success_atol", "nonfinite", "stopping", "algorithms", "problems", "report")
 SUITE_KEYS = ("name", "description", "include")
-ENTRY_KEYS = ("label", "spec", "stopping", "tags", "grid", "x0", "problems")
+ENTRY_KEYS = ("label", "spec", "stopping", "tags", "grid", "x0", "problems", "suite")
+SUITE_KEYS_ENTRY = ("name", "functions", "dimensions", "instances")
+#: COCO's function groups of the suites that have them (Hansen et al. 2009, BBOB noiseless
+#: functions definitions): a suite entry tags each run with its function's group.
+SUITE_GROUPS = {"bbob": ((1, 5, "separable"), (6, 9, "moderate"), (10, 14, "ill-conditioned"),
+                         (15, 19, "multimodal"), (20, 24, "weakly-structured"))}
 STOPPING_KEYS = ("max_evals", "max_iter", "gtol", "target", "target_gap", "max_time")
 DEFAULT_TARGETS = (1e-1, 1e-3, 1e-6)
+#: Size limits: far above any real study, far below what exhausts a machine (a study's runs are
+#: expanded lazily, but the store and the reports hold one row per run).
+MAX_REPETITIONS = 100_000
+MAX_RUNS = 10_000_000
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.\-]*\Z")
 
 
@@ -254,8 +270,10 @@ def _parse(text: str, path: str, repetitions: int | None, seen: tuple[Path, ...]
     data.update(overrides or {})
     variant = ""
     if repetitions is not None:
-        if isinstance(repetitions, bool) or not isinstance(repetitions, int) or repetitions < 1:
-            raise StudyError(path, [("repetitions", f"override {repetitions!r} must be an integer >= 1")])
+        if (isinstance(repetitions, bool) or not isinstance(repetitions, int) or not
+                1 <= repetitions <= MAX_REPETITIONS):
+            raise StudyError(path, [("repetitions", f"override {repetitions!r} must be an integer in "
+                                                    f"[1, {MAX_REPETITIONS}]")])
         variant = f"-r{repetitions}"
     if "include" in data:
         return _suite(path, text, data, repetitions, seen, variant)
@@ -336,7 +354,7 @@ class _Validator:
                 self.fail(key, suggest(key, TOP_KEYS, "key"))
         name = self.name(d.get("name"))
         seed = self.integer("seed", d.get("seed", 0), low=0)
-        reps = self.integer("repetitions", d.get("repetitions", 1), low=1)
+        reps = self.integer("repetitions", d.get("repetitions", 1), low=1, high=MAX_REPETITIONS)
         targets = self.targets(d.get("targets", list(DEFAULT_TARGETS)))
         start = self.choice("start", d.get("start", "none"), ("none", "uniform"))
         start_points = self.integer("start_points", d.get("start_points", 1), low=1)
@@ -348,6 +366,7 @@ class _Validator:
         algorithms = self.entries("algorithms", d.get("algorithms"))
         problems = self.entries("problems", d.get("problems"))
         self.check_only(algorithms, problems)
+        self.check_size(algorithms, problems, reps)
         report = parse_report(d.get("report"), self.fail)
         f_stars: dict[str, float | None] = {}
         if self.plugins_ok:  # without its plugins, every name they register would be reported unknown
@@ -367,6 +386,12 @@ class _Validator:
             if a.only is not None and problems and not any(a.runs_on(p) for p in problems):
                 self.fail(f"{a.key}.problems", "runs on no problem")
 
+    def check_size(self, algorithms: tuple[Entry, ...], problems: tuple[Entry, ...], reps: int) -> None:
+        pairs = sum(a.runs_on(p) for a in algorithms for p in problems)
+        if pairs * reps > MAX_RUNS:
+            self.fail("repetitions", f"{pairs} pairs x {reps} repetitions = {pairs * reps} runs is more than "
+                                     f"{MAX_RUNS}: split the study")
+
     def name(self, value: Any) -> str:
         if value is None:
             self.fail("name", "missing: every study needs a name (it names the store results/<name>.sqlite)")
@@ -378,9 +403,9 @@ class _Validator:
         return ""
 
     # ------------------------------------------------------------------ scalars
-    def integer(self, key: str, value: Any, low: int) -> int:
-        if isinstance(value, bool) or not isinstance(value, int) or value < low:
-            self.fail(key, f"{value!r} must be an integer >= {low}")
+    def integer(self, key: str, value: Any, low: int, high: int | None = None) -> int:
+        if isinstance(value, bool) or not isinstance(value, int) or value < low or (high is not None and value > high):
+            self.fail(key, f"{value!r} must be an integer >= {low}" + (f" and <= {high}" if high is not None else ""))
             return low
         return value
 
@@ -479,6 +504,10 @@ class _Validator:
         for k in item:
             if k not in ENTRY_KEYS:
                 self.fail(f"{key}.{k}", suggest(k, ENTRY_KEYS, "key"))
+        if "suite" in item:
+            item = self.suite_entry(key, item)
+            if item is None:
+                return []
         spec = item.get("spec")
         if not isinstance(spec, str) or not spec.strip():
             self.fail(f"{key}.spec", f"{spec!r}: a non-empty spec string is required")
@@ -509,6 +538,75 @@ class _Validator:
             out.append(Entry(expanded["label"], expanded["spec"], self.stopping(f"{where}.stopping", expanded["stopping"]),
                              all_tags, where, x0, expanded["problems"]))
         return out
+
+    def suite_entry(self, key: str, item: dict[str, Any]) -> dict[str, Any] | None:
+        """A COCO-style suite as one problem entry: functions x dimensions x instances.
+
+        ``suite = { name = "bbob", functions = "1-24", dimensions = [2, 5], instances = "1-5" }``
+        becomes the grid of ``<name>:f{function}(n={n}, instance={instance})`` problems, labelled
+        ``<name>-f{function}-{n}d-i{instance}``, with ``function``, ``n`` and ``instance`` as tags
+        (and placeholders; also ``group``, COCO's function group, for the suites in
+        :data:`SUITE_GROUPS`). ``functions`` and ``instances`` are lists of integers or ``"a-b"``
+        ranges; ``dimensions`` lists integers, or tables with ``n`` and names of their own
+        (``{ n = 5, max_evals = 5000 }``) for per-dimension settings such as the budget.
+        """
+        where = f"{key}.suite"
+        suite = item["suite"]
+        if not isinstance(suite, dict):
+            self.fail(where, f"{suite!r} must be a table, e.g. suite = {{ name = \"bbob\", functions = \"1-24\", "
+                             "dimensions = [2, 5], instances = \"1-5\" }")
+            return None
+        for k in suite:
+            if k not in SUITE_KEYS_ENTRY:
+                self.fail(f"{where}.{k}", suggest(k, SUITE_KEYS_ENTRY, "key"))
+        if "spec" in item or "grid" in item:
+            self.fail(where, "a suite entry makes its own spec and grid: remove spec and grid")
+            return None
+        name = suite.get("name")
+        if not isinstance(name, str) or not _NAME.match(name):
+            self.fail(f"{where}.name", f"{name!r} must be a problem family name, e.g. \"bbob\"")
+            return None
+        axes = [self.id_list(f"{where}.{k}", suite.get(k), k[:-1]) for k in ("functions", "instances")]
+        dims = self.dimensions(f"{where}.dimensions", suite.get("dimensions"))
+        if None in axes or dims is None:
+            return None
+        functions: list[Any] = axes[0]
+        if name in SUITE_GROUPS:  # the group travels with the function, as a tag
+            functions = [{"function": f, "group": next((g for a, b, g in SUITE_GROUPS[name] if a <= f <= b), "other")}
+                         for f in functions]
+        return {**item, "spec": f"{name}:f{{function}}(n={{n}}, instance={{instance}})",
+                "label": item.get("label", f"{name}-f{{function}}-{{n}}d-i{{instance}}"),
+                "grid": {"function": functions, "n": dims, "instance": axes[1]}}
+
+    def id_list(self, key: str, value: Any, what: str) -> list[int] | None:
+        """Positive integers from a list (of integers and ``"a-b"`` ranges) or one range string."""
+        items = value if isinstance(value, list) else [value]
+        out: list[int] = []
+        for v in items:
+            m = re.fullmatch(r"\s*(\d+)\s*(?:-\s*(\d+)\s*)?", v) if isinstance(v, str) else None
+            a, b = (int(m.group(1)), int(m.group(2) or m.group(1))) if m else (0, 0)
+            if m and 1 <= a <= b:
+                out.extend(range(a, b + 1))
+            elif isinstance(v, int) and not isinstance(v, bool) and v >= 1:
+                out.append(v)
+            else:
+                self.fail(key, f"{v!r}: each {what} must be a positive integer or a range \"a-b\" (a <= b)")
+                return None
+        if not out or len(set(out)) != len(out):
+            self.fail(key, f"{value!r} must name each {what} once (and at least one)")
+            return None
+        return out
+
+    def dimensions(self, key: str, value: Any) -> list[Any] | None:
+        if isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+            if all(isinstance(v.get("n"), int) and v["n"] >= 1 for v in value) and len({tuple(v) for v in value}) == 1:
+                return [dict(v) for v in value]
+        elif isinstance(value, list) and value and all(isinstance(v, int) and not isinstance(v, bool) and v >= 1
+                                                        for v in value):
+            return [{"n": v} for v in value]
+        self.fail(key, f"{value!r} must be a list of dimensions, e.g. [2, 5, 10], or of tables that all set n "
+                       "and the same names, e.g. [{ n = 2, max_evals = 2000 }, { n = 5, max_evals = 5000 }]")
+        return None
 
     def only(self, key: str, value: Any) -> tuple[str, ...] | None:
         if value is None:
