@@ -28,9 +28,11 @@ Starts and screening
     itself: a local minimum or a point pinned by a limit) or after ``max_iter`` iterations.
 
 Polish
-    A converged start is driven on by Gauss-Newton-like steps until both errors are at most
-    ``polish`` (default 1e-10 m / 1e-10 rad) or no step improves ``E`` (the arm's conditioning
-    then sets the floor, and the errors reached are what is reported).
+    A converged start is driven on by Gauss-Newton-like steps (at most 25) until both errors
+    are at most ``polish`` (default 1e-10 m / 1e-10 rad) or no step improves ``E`` (the arm's
+    conditioning then sets the floor, and the errors reached are what is reported). A joint
+    the step would push through its limit is held there and the step re-solved without it
+    (clipping the full step stalls a solution pinned at a limit at ~1e-7).
 
 Fast failure (the stall rule)
     An unreachable target makes every start stall at a local minimum of ``E > 0``; the closest
@@ -339,7 +341,7 @@ def _descend(K, lim, opt, Td, q, err, work, tol_pos, tol_rot, max_iter):
     q0 = work[8].copy()
     q0[:] = q
     e0, e1 = err[0], err[1]
-    _, E1, k = _lm(K, lim, opt, Td, q, err, work, ppos, prot, int(opt[O_POLISH_ITER]), True)
+    _, E1, k = _lm(K, lim, opt, Td, q, err, work, ppos, prot, int(opt[O_POLISH_ITER]), True, True)
     if max(err[0] / ppos, err[1] / prot) > max(e0 / ppos, e1 / prot) or err[0] > tol_pos or err[1] > tol_rot:
         q[:] = q0  # (E fell, but the errors did not: keep the converged point)
         err[0], err[1] = e0, e1
@@ -349,9 +351,11 @@ def _descend(K, lim, opt, Td, q, err, work, tol_pos, tol_rot, max_iter):
 
 
 @njit(cache=True)
-def _lm(K, lim, opt, Td, q, err, work, tol_pos, tol_rot, max_iter, evaluated=False):
+def _lm(K, lim, opt, Td, q, err, work, tol_pos, tol_rot, max_iter, evaluated=False, active_set=False):
     """The damped least-squares iterations of :func:`_descend` (``evaluated``: ``work`` already
-    holds the residual and Jacobian at ``q``)."""
+    holds the residual and Jacobian at ``q``; ``active_set``, for the polish: a joint that the
+    step would push through its limit is held there and the step re-solved without it, since
+    clipping the full step is no descent for a solution pinned at a limit)."""
     lower, upper, periodic = lim[0], lim[1], lim[2]
     T, Z, P, J, e, H, g, dq, qt, Jt, et, err_t = work
     sw = math.sqrt(opt[O_W])
@@ -376,6 +380,19 @@ def _lm(K, lim, opt, Td, q, err, work, tol_pos, tol_rot, max_iter, evaluated=Fal
             return 1, E, it
         for i in range(n):
             qt[i] = q[i] + dq[i]
+        if active_set:
+            held = False
+            for i in range(n):
+                if not periodic[i] and (qt[i] < lower[i] or qt[i] > upper[i]):
+                    held = True
+                    for a in range(6):
+                        Jt[a, i] = 0.0  # (Jt is scratch until the trial point is evaluated)
+                    continue
+                for a in range(6):
+                    Jt[a, i] = J[a, i]
+            if held and _step(Jt, e, mu, H, g, dq):
+                for i in range(n):
+                    qt[i] = q[i] + dq[i]
         _project(qt, lower, upper, periodic)
         Et = _evaluate(K, qt, Td, sw, T, Z, P, Jt, et, err_t)
         it += 1
@@ -708,7 +725,7 @@ class CompiledLM:
         opt[[O_W, O_LAM0, O_LAM_DOWN, O_LAM_UP, O_FLOOR, O_MU_MAX, O_MAX_ITER, O_SCREEN, O_KEEP]] = (
             w_rot, lam0, lam_down, lam_up, mu_floor, mu_max, max_iter, screen, keep)
         opt[[O_FAIL_REPEAT, O_FAIL_RTOL, O_PATIENCE, O_POLISH_POS, O_POLISH_ROT, O_POLISH_ITER]] = (
-            fail_repeat, fail_rtol, patience, polish, polish, 6)
+            fail_repeat, fail_rtol, patience, polish, polish, 25)
         self._opt = opt
 
     @property
