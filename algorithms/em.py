@@ -96,6 +96,7 @@ class EM(Algorithm):
 
     name = "em"
     Params = EMParams
+    population_param = "m"  # what a restart's ``grow`` multiplies (IPOP-style restarts)
     role = "global"
     stochastic = True
     needs_finite_bounds = True

@@ -2,11 +2,18 @@
 
 Grammar::
 
-    chain  := stage ('>' stage)*
-    stage  := name [ '(' key=value (',' key=value)* ')' ]
-    name   := letters, digits, '_', '-', '.', ':' (starting with a letter or '_')
-    value  := a Python literal (number, 'string', True, False, None, tuple, list) or a bare word
-              (taken as a string)
+    chain   := item ('>' item)*
+    item    := unit [ '*' [ '(' key=value (',' key=value)* ')' ] ]
+    unit    := stage | '(' chain ')'
+    stage   := name [ '(' key=value (',' key=value)* ')' ]
+    name    := letters, digits, '_', '-', '.', ':' (starting with a letter or '_')
+    value   := a Python literal (number, 'string', True, False, None, tuple, list) or a bare word
+               (taken as a string)
+
+A ``*`` after a stage or a parenthesised group repeats it (restarts): ``(em>bfgs)*`` runs
+``em>bfgs`` again and again until the run's budget, target or time limit ends it, and
+``cma*(grow=2)`` doubles the population at every restart. The options in ``*(...)`` are those
+of :class:`optframe.restart.RestartParams`. Parentheses without ``*`` only group.
 """
 
 from __future__ import annotations
@@ -14,7 +21,7 @@ from __future__ import annotations
 import ast
 import re
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Union
 
 from .errors import SpecError
 
@@ -30,6 +37,28 @@ class StageSpec:
         if not self.kwargs:
             return self.name
         return f"{self.name}({', '.join(f'{k}={v!r}' for k, v in self.kwargs.items())})"
+
+
+@dataclass(frozen=True)
+class RepeatSpec:
+    """A repeated item: ``body`` (a chain of items) run again and again with ``options``."""
+
+    body: list[StageSpec | RepeatSpec]
+    options: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def kwargs(self) -> dict[str, Any]:  # (readers that scan stage parameters see the options)
+        return self.options
+
+    def __str__(self) -> str:
+        body = ">".join(map(str, self.body))
+        unit = body if len(self.body) == 1 and isinstance(self.body[0], StageSpec) else f"({body})"
+        if not self.options:
+            return f"{unit}*"
+        return f"{unit}*({', '.join(f'{k}={v!r}' for k, v in self.options.items())})"
+
+
+ItemSpec = Union[StageSpec, RepeatSpec]
 
 
 def split_top_level(text: str, sep: str) -> list[str]:
@@ -75,11 +104,52 @@ def parse_stage(text: str, whole: str | None = None) -> StageSpec:
     return StageSpec(name, _parse_kwargs(stage[paren + 1:-1], stage, whole))
 
 
-def parse_chain(text: str) -> list[StageSpec]:
-    """Parse a whole spec into its stages."""
+def parse_chain(text: str, whole: str | None = None) -> list[ItemSpec]:
+    """Parse a whole spec into its items: stages, and repeated stages or groups (``*``)."""
     if not isinstance(text, str):
         raise SpecError(f"a spec must be a string, got {type(text).__name__}")
-    return [parse_stage(part, text) for part in split_top_level(text, ">")]
+    whole = whole if whole is not None else text
+    items: list[ItemSpec] = []
+    for part in split_top_level(text, ">"):
+        items.extend(_parse_item(part, whole))
+    return items
+
+
+def _parse_item(text: str, whole: str) -> list[ItemSpec]:
+    """One item: a stage or ``(chain)``, with an optional ``*`` or ``*(options)`` suffix."""
+    pieces = split_top_level(text, "*")
+    if len(pieces) > 2:
+        raise SpecError(f"more than one '*' in {text.strip()!r} in spec {whole!r} (nest groups instead: '((a>b)*>c)*')")
+    unit = pieces[0].strip()
+    if unit.startswith("(") and _closing(unit) == len(unit) - 1:
+        body = parse_chain(unit[1:-1], whole)
+    else:
+        body = [parse_stage(unit, whole)]
+    if len(pieces) == 1:
+        return body  # parentheses without '*' only group
+    suffix = pieces[1].strip()
+    if suffix and not (suffix.startswith("(") and suffix.endswith(")")):
+        raise SpecError(f"'*' in spec {whole!r} must be followed by nothing or '(key=value, ...)', got {suffix!r}")
+    options = _parse_kwargs(suffix[1:-1], f"{unit}*{suffix}", whole) if suffix else {}
+    return [RepeatSpec(body, options)]
+
+
+def _closing(text: str) -> int:
+    """Index of the parenthesis that closes the one at ``text[0]`` (quotes respected)."""
+    depth, quote = 0, ""
+    for i, ch in enumerate(text):
+        if quote:
+            if ch == quote:
+                quote = ""
+        elif ch in "'\"":
+            quote = ch
+        elif ch in "([":
+            depth += 1
+        elif ch in ")]":
+            depth -= 1
+            if depth == 0:
+                return i
+    return -1
 
 
 def _parse_kwargs(args: str, stage: str, whole: str) -> dict[str, Any]:

@@ -1,0 +1,149 @@
+"""Restarts: a stage or a group of stages repeated until the run's budget, target or time ends.
+
+In a spec a ``*`` after a stage or a parenthesised group makes it a :class:`Restart`::
+
+    cma*                      CMA-ES restarted until the budget is spent
+    cma*(grow=2)>bfgs         IPOP: the population doubles at every restart, then BFGS
+    (em(m=20)>bfgs)*          the whole hybrid again and again, each time from a fresh population
+    (random_search(max_iter=1)>bobyqa(memory=True))*(grow_budget=1.5)
+                              MLSL-like: a sample, a local search away from known basins, ...
+
+Each run of the body (a *restart*) gets a fresh random stream spawned from the run's
+generator (``Generator.spawn``, i.e. from the run's ``SeedSequence``), so a run is reproducible
+from its seed and restarts do not share draws. Every stage of every restart is one entry of
+``Result.stages`` (its message starts with ``restart i:``), with its own slice of the trace,
+and callbacks see the stage name with ``#i`` appended.
+
+Growth per restart (Auger & Hansen 2005, "A restart CMA evolution strategy with increasing
+population size", CEC 2005: IPOP doubles the population at each restart):
+
+* ``grow``: the population parameter of the body's first stage that has one (the class
+  attribute ``population_param``, e.g. ``m`` for EM, or the option ``grow_param``) is multiplied
+  by ``grow ** i`` at restart ``i`` (counting from 0);
+* ``budget`` and ``grow_budget``: restart ``i`` may spend ``budget * grow_budget ** i``
+  evaluations (exactly; the evaluator cuts at the cap), and the loop goes on after it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from .algorithm import Algorithm, Outcome, Start
+from .chain import Chain, CompositeStage, RunContext, _capped, _signalled, run_items
+from .errors import SpecError
+from .params import Params, param
+from .result import Result
+
+
+@dataclass(frozen=True)
+class RestartParams(Params):
+    restarts: int | None = param(None, "runs of the body (None: until the run's budget, target or time limit)", low=1)
+    grow: float = param(1.0, "factor on the body's population size per restart (IPOP-CMA-ES: 2)", low=1)
+    grow_param: str | None = param(None, "the parameter `grow` multiplies (None: the first stage's population_param)")
+    budget: int | None = param(None, "evaluations of the first run of the body (None: no cap per run)", low=1)
+    grow_budget: float = param(1.0, "factor on `budget` per restart", low=1)
+    start: Literal["fresh", "best"] = param(
+        "fresh", "where restarts after the first start: fresh (nothing, or a uniform point for a local "
+                 "first stage) or best (the best point of the run so far)")
+
+
+class Restart(CompositeStage):
+    """A chain (the body) run again and again on the run's evaluator; see the module docstring."""
+
+    name = "restart"
+    Params = RestartParams
+
+    def __init__(self, body: Chain, params: Params | None = None, **kwargs: Any):
+        if not isinstance(body, Chain):
+            raise TypeError(f"a restart's body must be a Chain, got {type(body).__name__}")
+        super().__init__(params, **kwargs)
+        self.body = body
+        first = body.stages[0]
+        self.role = first.role
+        self.needs_finite_bounds = first.needs_finite_bounds
+        self.stochastic = True
+        p = self.params
+        self._grown_at = self._population_stage(p.grow_param) if p.grow > 1 or p.grow_param else None
+
+    @property
+    def spec(self) -> str:
+        inner = self.body.spec
+        single = len(self.body.stages) == 1 and not isinstance(self.body.stages[0], CompositeStage)
+        unit = inner if single and "*" not in inner else f"({inner})"
+        changed = [f"{f.name}={getattr(self.params, f.name)!r}" for f in dataclasses.fields(self.params)
+                   if getattr(self.params, f.name) != f.default]
+        return f"{unit}*({', '.join(changed)})" if changed else f"{unit}*"
+
+    def _population_stage(self, name: str | None) -> tuple[int, str, int]:
+        """(stage index, parameter name, base value) of the population that ``grow`` multiplies."""
+        for i, stage in enumerate(self.body.stages):
+            key = name or getattr(stage, "population_param", None)
+            if key is None or not hasattr(stage.params, key):
+                continue
+            base = getattr(stage.params, key)
+            if isinstance(base, bool) or not isinstance(base, int):
+                raise SpecError(f"{self.body.spec}*: grow multiplies {stage.name}'s {key}, which is {base!r}; "
+                                f"give {key} as an integer")
+            return i, key, base
+        what = repr(name) if name else "one (set grow_param=... to name it)"
+        raise SpecError(f"{self.body.spec}*: grow needs a population parameter, and no stage of the body has {what}")
+
+    def body_at(self, i: int) -> Chain:
+        """The body of restart ``i`` (from 0), its population grown by ``grow ** i``."""
+        if self._grown_at is None or i == 0:
+            return self.body
+        index, key, base = self._grown_at
+        stage = self.body.stages[index]
+        explicit = {f.name: getattr(stage.params, f.name) for f in dataclasses.fields(stage.params)}
+        explicit[key] = int(round(base * self.params.grow ** i))
+        stages = list(self.body.stages)
+        stages[index] = type(stage)(**explicit)
+        return Chain(stages, options=self.body.options)
+
+    def budget_at(self, i: int) -> int | None:
+        p = self.params
+        return None if p.budget is None else max(1, int(round(p.budget * p.grow_budget ** i)))
+
+    def run_in(self, run: RunContext, start: Start,
+               rng: np.random.Generator) -> tuple[Outcome | None, list[Result], bool]:
+        ev, p = run.evaluator, self.params
+        results: list[Result] = []
+        outcome: Outcome | None = None
+        tag, i = run.tag, 0
+        while p.restarts is None or i < p.restarts:
+            stream = rng.spawn(1)[0]
+            begin = self._start_of(i, start, ev, stream)
+            nfev0 = ev.nfev
+            run.tag = f"{tag}#{i + 1}"
+            try:
+                with _capped(ev, self.budget_at(i)) as outer:
+                    outcome, made, stopped, _ = run_items(self.body_at(i), run, begin, stream)
+            finally:
+                run.tag = tag
+            for r in made:
+                r.message = f"restart {i + 1}: {r.message}"
+            results.extend(made)
+            if stopped and _signalled(made[-1], ev, outer):
+                return None, results, True
+            i += 1
+            if ev.nfev == nfev0:  # the body evaluated nothing (e.g. every start near a known basin): so would the next
+                break
+        done = f"{i} run{'s' if i != 1 else ''} of {self.body.spec}"
+        return Outcome(results[-1].stop_reason if results else "converged", done), results, False
+
+    def _start_of(self, i: int, start: Start, ev: Any, rng: np.random.Generator) -> Start:
+        """The first run starts where the restart was given; later ones fresh or at the best point."""
+        if i == 0:
+            begin = start
+        elif self.params.start == "best" and ev.best_x is not None:
+            begin = Start(ev.best_x[None, :], np.array([ev.best_f]))
+        else:
+            begin = Start()
+        first: Algorithm = self.body.stages[0]
+        if begin.empty and first.role == "local" and np.all(np.isfinite(ev.lower)) and np.all(np.isfinite(ev.upper)):
+            begin = Start((ev.lower + rng.random(ev.n) * (ev.upper - ev.lower))[None, :])  # a random multistart
+        return begin
