@@ -317,6 +317,13 @@ class LnBobyqa(NloptLocal):
     algorithm = "LN_BOBYQA"
 
 
+class LnNewuoa(NloptLocal):
+    """NLopt LN_NEWUOA_BOUND: NEWUOA's quadratic models without derivatives (Powell 2006), bounded."""
+
+    name = "nlopt:ln_newuoa_bound"
+    algorithm = "LN_NEWUOA_BOUND"
+
+
 class LnNelderMead(NloptLocal):
     """NLopt LN_NELDERMEAD: Nelder-Mead simplex with NLopt's bound handling."""
 
@@ -337,7 +344,7 @@ def _available(cls: type[NloptAlgorithm]) -> bool:
 
 
 _ALL: list[type[NloptAlgorithm]] = [GnMlslLds, GMlslLds, GnCrs2Lm, GnIsres, GnDirectL, GnEsch, GnAgs,
-                                    LdLbfgs, LdSlsqp, LnBobyqa, LnNelderMead, LnSbplx]
+                                    LdLbfgs, LdSlsqp, LnBobyqa, LnNewuoa, LnNelderMead, LnSbplx]
 
 #: key -> Algorithm subclass; the registry names them ``"nlopt:<key>"``.
 FAMILY: dict[str, type[Algorithm]] = {cls.name.split(":", 1)[1]: cls for cls in _ALL if _available(cls)}
