@@ -318,7 +318,10 @@ class LnBobyqa(NloptLocal):
 
 
 class LnNewuoa(NloptLocal):
-    """NLopt LN_NEWUOA_BOUND: NEWUOA's quadratic models without derivatives (Powell 2006), bounded."""
+    """NLopt LN_NEWUOA_BOUND: NEWUOA's quadratic models without derivatives (Powell 2006), bounded.
+
+    Not a registered peer: the base of the ``newuoa`` local stage.
+    """
 
     name = "nlopt:ln_newuoa_bound"
     algorithm = "LN_NEWUOA_BOUND"
@@ -344,7 +347,7 @@ def _available(cls: type[NloptAlgorithm]) -> bool:
 
 
 _ALL: list[type[NloptAlgorithm]] = [GnMlslLds, GMlslLds, GnCrs2Lm, GnIsres, GnDirectL, GnEsch, GnAgs,
-                                    LdLbfgs, LdSlsqp, LnBobyqa, LnNewuoa, LnNelderMead, LnSbplx]
+                                    LdLbfgs, LdSlsqp, LnBobyqa, LnNelderMead, LnSbplx]
 
 #: key -> Algorithm subclass; the registry names them ``"nlopt:<key>"``.
 FAMILY: dict[str, type[Algorithm]] = {cls.name.split(":", 1)[1]: cls for cls in _ALL if _available(cls)}
