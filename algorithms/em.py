@@ -13,6 +13,7 @@ from optframe.bounds import project, require_finite
 from optframe.evaluator import Evaluator
 from optframe.params import Params, param
 from optframe.result import Stopping
+from optframe.sizing import DEFAULT_SHARE, iterations, population
 
 _TINY = np.finfo(float).tiny  # the smallest normal double: 1 / _TINY is still finite
 
@@ -22,9 +23,14 @@ ITERATIONS_PER_DIMENSION = 25
 
 @dataclass(frozen=True)
 class EMParams(Params):
-    m: int = param(10, "m: population size (number of sample points, Sec. 2.1; the paper uses 10)", low=2)
-    max_iter: int | None = param(
-        30, "iterations (the paper: 30, or 100 for Trid(6) and Michalewicz(5)); None: 25 n (Sec. 2.5)", low=1)
+    m: int | Literal["auto"] = param(
+        10, "m: population size (number of sample points, Sec. 2.1; the paper uses 10); 'auto': "
+            "max(10, 4 + floor(3 ln n)) (optframe.sizing)", low=2)
+    max_iter: int | None | Literal["auto"] = param(
+        30, "iterations (the paper: 30, or 100 for Trid(6) and Michalewicz(5)); None: 25 n (Sec. 2.5); "
+            "'auto': 25 n capped at `share` of the budget left (optframe.sizing)", low=1)
+    share: float = param(DEFAULT_SHARE, "the share of the budget left that max_iter='auto' may spend",
+                         low=0, high=1, low_open=True)
     target: float | None = param(
         None, "stage target: end EM (only EM, not the run) once the best f <= target (the IK protocol: 0.1)")
     local_search: Literal["off", "best", "all"] = param(
@@ -80,10 +86,13 @@ class EM(Algorithm):
 
     Parameters
     ----------
-    m : int
-        Population size (paper: 10).
-    max_iter : int or None
-        Number of iterations (paper: 30; 100 for Trid(6) and Michalewicz(5); ``None``: 25 n).
+    m : int or "auto"
+        Population size (paper: 10; ``"auto"``: :func:`optframe.sizing.population`).
+    max_iter : int, None or "auto"
+        Number of iterations (paper: 30; 100 for Trid(6) and Michalewicz(5); ``None``: 25 n;
+        ``"auto"``: 25 n capped at ``share`` of the budget left, :func:`optframe.sizing.iterations`).
+    share : float
+        The budget share of ``max_iter="auto"``.
     target : float or None
         Stage target value: EM ends once its best value is ``<= target`` (stop reason ``"target"``).
     local_search : {"off", "best", "all"}
@@ -106,9 +115,14 @@ class EM(Algorithm):
         lower, upper = evaluator.lower, evaluator.upper
         require_finite(lower, upper, self.name)
         n = evaluator.n
-        own = p.max_iter if p.max_iter is not None else ITERATIONS_PER_DIMENSION * n
+        m = population(n) if p.m == "auto" else p.m
+        if p.max_iter == "auto":
+            known = 0 if start.empty or start.values is None else min(m, len(start.points))
+            own = iterations(n, m, evaluator.remaining, p.share, ITERATIONS_PER_DIMENSION, first=m - known)
+        else:
+            own = p.max_iter if p.max_iter is not None else ITERATIONS_PER_DIMENSION * n
         cap = stopping.iteration_cap(own)
-        X, f = initial_population(evaluator, start, p.m, rng)  # kept best first: X[0] is theta^best
+        X, f = initial_population(evaluator, start, m, rng)  # kept best first: X[0] is theta^best
         length = p.delta * float((upper - lower).max()) if p.local_search != "off" else 0.0
         for it in range(cap):
             if p.target is not None and f[0] <= p.target:
@@ -121,7 +135,7 @@ class EM(Algorithm):
             evaluator.iteration()
         if p.target is not None and f[0] <= p.target:
             return self._outcome("target", f"best f {f[0]:.6g} <= target {p.target:g} after {cap} iterations", X, f)
-        return self._outcome("max_iter", f"{cap} iterations of {p.m} points", X, f)
+        return self._outcome("max_iter", f"{cap} iterations of {m} points", X, f)
 
     @staticmethod
     def _outcome(reason: str, message: str, X: np.ndarray, f: np.ndarray) -> Outcome:
