@@ -13,10 +13,11 @@ from .problem import Problem, as_problem
 from .result import Result, Stopping
 from .seeding import SeedLike
 
-#: The method used when none is given: a global stage (the paper's EM) that hands its
-#: population to a quasi-Newton refiner with a line search (BFGS). Plain EM-MDFP ("em-mdfp")
-#: depends on its random fixed step; BFGS is the more robust default refiner.
-DEFAULT_METHOD = "em>bfgs"
+#: The method used when none is given: ``auto``, a portfolio planned from the problem's
+#: properties (optframe.algorithms.auto: a probe, then restarts of a global stage each followed
+#: by a local search away from known basins) that spends the whole budget unless a target is met.
+#: The paper's EM-MDFP stays available as "em-mdfp".
+DEFAULT_METHOD = "auto"
 #: The evaluation budget used when none is given.
 DEFAULT_MAX_EVALS = 10_000
 

@@ -27,6 +27,7 @@ population size", CEC 2005: IPOP doubles the population at each restart):
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -34,7 +35,8 @@ import numpy as np
 
 from .algorithm import Algorithm, Outcome, Start
 from .chain import Chain, CompositeStage, RunContext, _capped, _signalled, run_items
-from .errors import SpecError
+from . import sizing
+from .errors import ParameterError, SpecError
 from .params import Params, param
 from .result import Result
 
@@ -44,6 +46,7 @@ class RestartParams(Params):
     restarts: int | None = param(None, "runs of the body (None: until the run's budget, target or time limit)", low=1)
     grow: float = param(1.0, "factor on the body's population size per restart (IPOP-CMA-ES: 2)", low=1)
     grow_param: str | None = param(None, "the parameter `grow` multiplies (None: the first stage's population_param)")
+    max_population: int | None = param(None, "the largest population `grow` may reach (None: no limit)", low=1)
     budget: int | None = param(None, "evaluations of the first run of the body (None: no cap per run)", low=1)
     grow_budget: float = param(1.0, "factor on `budget` per restart", low=1)
     start: Literal["fresh", "best"] = param(
@@ -78,28 +81,35 @@ class Restart(CompositeStage):
                    if getattr(self.params, f.name) != f.default]
         return f"{unit}*({', '.join(changed)})" if changed else f"{unit}*"
 
-    def _population_stage(self, name: str | None) -> tuple[int, str, int]:
+    def _population_stage(self, name: str | None) -> tuple[int, str, Any]:
         """(stage index, parameter name, base value) of the population that ``grow`` multiplies."""
         for i, stage in enumerate(self.body.stages):
             key = name or getattr(stage, "population_param", None)
             if key is None or not hasattr(stage.params, key):
                 continue
             base = getattr(stage.params, key)
-            if isinstance(base, bool) or not isinstance(base, int):
+            if base is not None and base != "auto" and (isinstance(base, bool) or not isinstance(base, int)):
                 raise SpecError(f"{self.body.spec}*: grow multiplies {stage.name}'s {key}, which is {base!r}; "
-                                f"give {key} as an integer")
+                                f"give {key} as an integer, None or 'auto'")
             return i, key, base
         what = repr(name) if name else "one (set grow_param=... to name it)"
         raise SpecError(f"{self.body.spec}*: grow needs a population parameter, and no stage of the body has {what}")
 
-    def body_at(self, i: int) -> Chain:
-        """The body of restart ``i`` (from 0), its population grown by ``grow ** i``."""
+    def body_at(self, i: int, n: int) -> Chain:
+        """The body of restart ``i`` (from 0) on an ``n``-dimensional problem, its population
+        grown by ``grow ** i``. A population left at ``None`` (the stage's default) is taken to be
+        CMA-ES's ``4 + floor(3 ln n)``, one at ``"auto"`` to be :func:`optframe.sizing.population`."""
         if self._grown_at is None or i == 0:
             return self.body
         index, key, base = self._grown_at
+        if base is None:
+            base = sizing.population(n, floor=2)
+        elif base == "auto":
+            base = sizing.population(n)
         stage = self.body.stages[index]
         explicit = {f.name: getattr(stage.params, f.name) for f in dataclasses.fields(stage.params)}
-        explicit[key] = int(round(base * self.params.grow ** i))
+        grown = int(round(base * self.params.grow ** i))
+        explicit[key] = grown if self.params.max_population is None else min(grown, self.params.max_population)
         stages = list(self.body.stages)
         stages[index] = type(stage)(**explicit)
         return Chain(stages, options=self.body.options)
@@ -111,6 +121,8 @@ class Restart(CompositeStage):
     def run_in(self, run: RunContext, start: Start,
                rng: np.random.Generator) -> tuple[Outcome | None, list[Result], bool]:
         ev, p = run.evaluator, self.params
+        if p.restarts is None and math.isinf(ev.remaining) and ev.max_time is None:
+            raise ParameterError(f"{self.spec} never stops by itself: give max_evals or max_time, or restarts=...")
         results: list[Result] = []
         outcome: Outcome | None = None
         tag, i = run.tag, 0
@@ -121,7 +133,7 @@ class Restart(CompositeStage):
             run.tag = f"{tag}#{i + 1}"
             try:
                 with _capped(ev, self.budget_at(i)) as outer:
-                    outcome, made, stopped, _ = run_items(self.body_at(i), run, begin, stream)
+                    outcome, made, stopped, _ = run_items(self.body_at(i, ev.n), run, begin, stream)
             finally:
                 run.tag = tag
             for r in made:

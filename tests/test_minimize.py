@@ -137,9 +137,9 @@ def test_result_to_dict_is_plain_data():
     assert d["nfev"] == 20 and isinstance(d["x"], list)
 
 
-def test_default_method_is_a_global_local_hybrid():
+def test_default_method_is_the_auto_portfolio():
     res = optframe.minimize(lambda x: float(np.dot(x - 0.25, x - 0.25)), [(-1, 1)] * 2, seed=0)
     from optframe.minimize import DEFAULT_METHOD
 
-    assert res.method == DEFAULT_METHOD
-    assert len(res.stages) == 2 and res.fun < 1e-10
+    assert res.method == DEFAULT_METHOD == "auto"
+    assert len(res.stages) > 3 and res.fun < 1e-10 and res.nfev == 10_000  # global and local stages, whole budget

@@ -1,0 +1,134 @@
+"""``auto``: the default method, a portfolio chosen from what the problem offers.
+
+Like nevergrad's NGOpt it chooses by problem properties, never by problem name; unlike a
+special case it is only a plan written in the chain language, so the stages it runs are the
+ordinary ones and each shows in ``Result.stages``. :func:`plan` returns the spec, and
+``optframe.make_algorithm("auto").plan_for(problem, max_evals)`` shows it for a given problem.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from optframe.algorithm import Outcome, Start
+from optframe.chain import Chain, CompositeStage, RunContext, run_items
+from optframe.params import Params, param
+from optframe.problem import Problem
+from optframe.registry import algorithms
+from optframe.result import Result
+
+#: The budget assumed when a run has none (then a time limit or the user's target ends it).
+UNBOUNDED_PLAN_BUDGET = 100_000
+#: The largest share of the budget one local search (or the Powell pass) may spend.
+LOCAL_SHARE = 0.1
+
+LocalChoice = Literal["auto", "bfgs", "bobyqa", "powell", "sbplx", "lm"]
+GlobalChoice = Literal["auto", "cma", "em"]
+ProbeChoice = Literal["scan", "powell", "off"]
+
+
+@dataclass(frozen=True)
+class AutoParams(Params):
+    local: LocalChoice = param("auto", "the local stage (auto: bfgs with an analytic gradient, lm with residuals, "
+                                       "else bobyqa)")
+    explorer: GlobalChoice = param("auto", "the restarted global stage (auto: cma when pycma is installed, else em)")
+    probe: ProbeChoice = param("scan", "begin with a sample, then an axis scan (scan) or a Powell pass (powell) and "
+                                       "the local stage; off: go straight to the restarts")
+    local_share: float = param(LOCAL_SHARE, "the largest share of the budget one local search may spend",
+                               low=0, high=1, low_open=True)
+
+
+def plan(n: int, budget: float, *, has_gradient: bool, has_residuals: bool = False, smooth: bool | None = None,
+         local: str = "auto", explorer: str = "auto", probe: str = "scan", local_share: float = LOCAL_SHARE) -> str:
+    """The spec ``auto`` runs on an ``n``-dimensional box with ``budget`` evaluations.
+
+    1. **Probe** (cheap, often enough): a uniform sample of ``10 n`` points (at least 20, at
+       most 5 % of the budget), the local stage from its best point, then Powell's method from
+       the best point so far: its bounded line searches along the axes span the whole box, so on
+       separable functions (and many non-smooth ones) it finds what a descent method cannot.
+    2. **Restarts until the budget, target or time ends the run**: the global stage (CMA-ES,
+       population doubled at every restart as IPOP-CMA-ES does; EM sized by
+       :mod:`optframe.sizing` when pycma is missing) followed by the local stage from its best
+       point unless that point lies within MLSL's critical distance of a basin already searched
+       (:mod:`optframe.basins`).
+
+    The local stage is BFGS when the gradient is analytic (cheap and exact), Levenberg-Marquardt
+    when the problem has residuals, else BOBYQA (no finite differences: 2n evaluations per
+    gradient would cost more than its quadratic models, and it copes with noise in the last digits).
+    """
+    budget = UNBOUNDED_PLAN_BUDGET if not math.isfinite(budget) else budget
+    refine = _local(local, has_gradient, has_residuals, smooth)
+    explore = _explorer(explorer)
+    steps = []
+    cap = max(10 * n, int(local_share * budget))  # no local search may eat the budget (slow on ill-conditioned, noisy f)
+    if probe != "off":
+        sample = int(min(max(20, 10 * n), max(1, 0.05 * budget)))
+        grid = int(min(64, max(8, local_share * budget / n - 30)))  # a sweep costs about local_share of the budget
+        scan = f"axis_scan(grid={grid}, polish=10, budget={cap})" if probe == "scan" else f"powell(budget={cap})"
+        steps.append(f"random_search(batch={sample}, max_iter=1)>{refine}(memory=True, budget={cap})>{scan}"
+                     f">{refine}(memory=True, budget={cap})")
+    if explore == "cma":
+        steps.append(f"(cma>{refine}(memory=True, budget={cap}))*(grow=2)")
+    else:
+        # EM's forces cost O(m^2 n): its population doubles up to 160 points only
+        steps.append(f"(em(m=auto, max_iter=auto)>{refine}(top=3, memory=True, budget={cap}))"
+                     "*(grow=2, max_population=160)")
+    return ">".join(steps)
+
+
+def _local(choice: str, has_gradient: bool, has_residuals: bool, smooth: bool | None) -> str:
+    if choice != "auto":
+        return choice
+    if has_residuals:
+        return "lm"
+    if has_gradient:
+        return "bfgs"
+    return "bobyqa"
+
+
+def _explorer(choice: str) -> str:
+    if choice != "auto":
+        return choice
+    return "cma" if "cma" in algorithms and _importable("cma") else "em"
+
+
+def _importable(module: str) -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec(module) is not None
+
+
+class Auto(CompositeStage):
+    """The default method: a portfolio planned from the problem's properties (see :func:`plan`).
+
+    Uses the whole budget unless the run's target is reached (then it stops there): a probe
+    (sample, local search, Powell pass), then restarts of a global stage with growing population,
+    each followed by a local search away from the basins already searched.
+    """
+
+    name = "auto"
+    Params = AutoParams
+    role = "global"
+    stochastic = True
+    needs_finite_bounds = True
+
+    def plan_for(self, problem: Problem, max_evals: float | None) -> str:
+        """The spec this stage runs on ``problem`` with ``max_evals`` evaluations left."""
+        p = self.params
+        return plan(problem.n, math.inf if max_evals is None else max_evals, has_gradient=problem.has_gradient,
+                    has_residuals=problem.has_residuals, smooth=getattr(problem, "smooth", None),
+                    local=p.local, explorer=p.explorer, probe=p.probe, local_share=p.local_share)
+
+    def run_in(self, run: RunContext, start: Start,
+               rng: np.random.Generator) -> tuple[Outcome | None, list[Result], bool]:
+        ev = run.evaluator
+        chain = Chain.from_spec(self.plan_for(ev.problem, ev.remaining))
+        outcome, results, stopped, _ = run_items(chain, run, start, rng)
+        return outcome, results, stopped
+
+    def describe(self, problem: Any, max_evals: float | None = None) -> str:
+        return self.plan_for(problem, max_evals)

@@ -1,0 +1,64 @@
+"""The default method ``auto``: a portfolio planned from the problem's properties."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import optframe
+from optframe import Stopping
+from optframe.algorithms.auto import plan
+from optframe.errors import ParameterError
+from optframe.minimize import DEFAULT_METHOD
+
+from support import SHIFT, make_sphere
+
+
+def test_auto_is_the_default():
+    assert DEFAULT_METHOD == "auto"
+    res = optframe.minimize(lambda x: float(np.dot(x - 0.25, x - 0.25)), [(-1, 1)] * 2, seed=0)
+    assert res.method == "auto" and res.nfev == 10_000 and res.fun < 1e-12  # no target: the whole budget
+
+
+def test_plan_follows_what_the_problem_offers():
+    assert "bfgs(memory=True, budget=1000)" in plan(5, 10_000, has_gradient=True)
+    assert "bobyqa(memory=True, budget=1000)" in plan(5, 10_000, has_gradient=False)
+    assert "lm(memory=True, budget=1000)" in plan(5, 10_000, has_gradient=True, has_residuals=True)
+    assert plan(5, 10_000, has_gradient=False, explorer="em").endswith(
+        "(em(m=auto, max_iter=auto)>bobyqa(top=3, memory=True, budget=1000))*(grow=2, max_population=160)")
+    assert plan(5, 10_000, has_gradient=False, explorer="cma").endswith("(cma>bobyqa(memory=True, budget=1000))*(grow=2)")
+    assert plan(2, 2_000, has_gradient=True).startswith("random_search(batch=20, max_iter=1)")
+    assert plan(10, 1_000, has_gradient=True).startswith("random_search(batch=50, max_iter=1)")  # 5 % of the budget
+    assert "axis_scan(grid=64, polish=10, budget=1000)" in plan(5, 10_000, has_gradient=True)
+    assert "axis_scan(grid=8," in plan(10, 2_000, has_gradient=True)
+    assert not plan(3, 1_000, has_gradient=True, probe="off").startswith("random_search")
+
+
+def test_every_planned_stage_is_in_the_result_and_the_budget_is_exact():
+    problem, rec = make_sphere(with_gradient=False)
+    r = optframe.make_algorithm("auto(explorer=em)").run(problem, seed=3, stopping=Stopping(max_evals=3000))
+    assert r.nfev == rec.nfev == 3000 and r.stop_reason == "budget"
+    names = [s.method.split("(")[0] for s in r.stages]
+    assert names[:5] == ["random_search", "bobyqa", "axis_scan", "bobyqa", "em"]
+    assert sum(s.nfev for s in r.stages) == r.nfev and np.all(np.abs(rec.all_points) <= 1)
+    assert np.allclose(r.x, SHIFT, atol=1e-6)
+
+
+def test_auto_stops_at_the_target_and_is_reproducible():
+    problem, rec = make_sphere()
+    a = optframe.make_algorithm("auto").run(problem, seed=7, stopping=Stopping(max_evals=5000, target=1e-10))
+    assert a.stop_reason == "target" and a.nfev == rec.nfev < 5000
+    b = optframe.make_algorithm("auto").run(make_sphere()[0], seed=7, stopping=Stopping(max_evals=5000, target=1e-10))
+    assert (a.fun, a.nfev) == (b.fun, b.nfev)
+
+
+def test_auto_needs_a_budget_or_time_limit():
+    problem, _ = make_sphere()
+    with pytest.raises(ParameterError, match="never stops"):
+        optframe.make_algorithm("auto(probe='off')").run(problem, seed=0, stopping=Stopping())
+
+
+def test_auto_on_the_hedar_michalewicz5():
+    p = optframe.make_problem("hedar:michalewicz(n=5)")
+    wins = sum(optframe.minimize(p, seed=s, max_evals=20_000, target=p.f_star + 1e-7).success for s in range(3))
+    assert wins == 3
