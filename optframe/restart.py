@@ -19,7 +19,8 @@ population size", CEC 2005: IPOP doubles the population at each restart):
 
 * ``grow``: the population parameter of the body's first stage that has one (the class
   attribute ``population_param``, e.g. ``m`` for EM, or the option ``grow_param``) is multiplied
-  by ``grow ** i`` at restart ``i`` (counting from 0);
+  by ``grow ** i`` at restart ``i`` (counting from 0); without that attribute a parameter
+  named ``popsize``, ``population`` or ``m`` is taken;
 * ``budget`` and ``grow_budget``: restart ``i`` may spend ``budget * grow_budget ** i``
   evaluations (exactly; the evaluator cuts at the cap), and the loop goes on after it.
 """
@@ -39,6 +40,11 @@ from . import sizing
 from .errors import ParameterError, SpecError
 from .params import Params, param
 from .result import Result
+
+
+#: Parameter names taken for the population when a stage declares no ``population_param``
+#: (pycma's and scipy's ``popsize``, NLopt's ``population``, EM's ``m``).
+POPULATION_NAMES = ("popsize", "population", "m")
 
 
 @dataclass(frozen=True)
@@ -84,16 +90,17 @@ class Restart(CompositeStage):
     def _population_stage(self, name: str | None) -> tuple[int, str, Any]:
         """(stage index, parameter name, base value) of the population that ``grow`` multiplies."""
         for i, stage in enumerate(self.body.stages):
-            key = name or getattr(stage, "population_param", None)
+            key = name or getattr(stage, "population_param", None) or next(
+                (k for k in POPULATION_NAMES if hasattr(stage.params, k)), None)
             if key is None or not hasattr(stage.params, key):
                 continue
             base = getattr(stage.params, key)
             if base is not None and base != "auto" and (isinstance(base, bool) or not isinstance(base, int)):
-                raise SpecError(f"{self.body.spec}*: grow multiplies {stage.name}'s {key}, which is {base!r}; "
+                raise SpecError(f"({self.body.spec})*: grow multiplies {stage.name}'s {key}, which is {base!r}; "
                                 f"give {key} as an integer, None or 'auto'")
             return i, key, base
         what = repr(name) if name else "one (set grow_param=... to name it)"
-        raise SpecError(f"{self.body.spec}*: grow needs a population parameter, and no stage of the body has {what}")
+        raise SpecError(f"({self.body.spec})*: grow needs a population parameter, and no stage of the body has {what}")
 
     def body_at(self, i: int, n: int) -> Chain:
         """The body of restart ``i`` (from 0) on an ``n``-dimensional problem, its population

@@ -211,3 +211,11 @@ def test_composites_obey_the_conformance_rules(spec):
         assert a.nfev == rec.nfev <= budget and np.all(np.abs(rec.all_points) <= 1)
         b = optframe.make_algorithm(spec).run(make_sphere(False)[0], seed=5, stopping=Stopping(max_evals=budget))
         assert (a.fun, a.nfev) == (b.fun, b.nfev)
+
+
+def test_grow_finds_a_conventional_population_name():
+    pytest.importorskip("cma")
+    # pycma's population is 'popsize', left at None: the restart starts from its 4 + floor(3 ln n) = 7
+    r = run("(cma(max_iter=3)>bfgs(budget=20))*(grow=2, restarts=3)", problem="hedar:rastrigin(n=3)", max_evals=5000)
+    assert [s.method for s in r.stages[::2]] == ["cma(max_iter=3)", "cma(popsize=14, max_iter=3)",
+                                                 "cma(popsize=28, max_iter=3)"]
