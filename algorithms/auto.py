@@ -65,17 +65,20 @@ def plan(n: int, budget: float, *, has_gradient: bool, has_residuals: bool = Fal
     explore = _explorer(explorer)
     steps = []
     cap = max(10 * n, int(local_share * budget))  # no local search may eat the budget (slow on ill-conditioned, noisy f)
+    sample = int(min(max(20, 10 * n), max(1, 0.05 * budget)))
     if probe != "off":
-        sample = int(min(max(20, 10 * n), max(1, 0.05 * budget)))
         grid = int(min(64, max(8, local_share * budget / n - 30)))  # a sweep costs about local_share of the budget
         scan = f"axis_scan(grid={grid}, polish=10, budget={cap})" if probe == "scan" else f"powell(budget={cap})"
         steps.append(f"random_search(batch={sample}, max_iter=1)>{refine}(memory=True, budget={cap})>{scan}"
                      f">{refine}(memory=True, budget={cap})")
+    # each restart: the global stage (fresh), the local stage from its best point, then an MLSL
+    # step: a fresh uniform sample and the local stage from its best point, both skipped near known basins
+    mlsl = f"random_search(batch={sample}, max_iter=1)>{refine}(memory=True, budget={cap})"
     if explore == "cma":
-        steps.append(f"(cma>{refine}(memory=True, budget={cap}))*(grow=2)")
+        steps.append(f"(cma>{refine}(memory=True, budget={cap})>{mlsl})*(grow=2)")
     else:
         # EM's forces cost O(m^2 n): its population doubles up to 160 points only
-        steps.append(f"(em(m=auto, max_iter=auto)>{refine}(top=3, memory=True, budget={cap}))"
+        steps.append(f"(em(m=auto, max_iter=auto)>{refine}(top=3, memory=True, budget={cap})>{mlsl})"
                      "*(grow=2, max_population=160)")
     return ">".join(steps)
 

@@ -13,8 +13,10 @@ searches start, with probability 1, however long the run; smaller values start m
 are measured in the box scaled to the unit cube (``m(S) = 1``), so a badly scaled box does not
 favour one variable.
 
-:class:`BasinMemory` keeps the start and end points of every local search of a run and answers
-whether a new start lies within ``r_k`` of one of them. The chain driver consults it for any
+:class:`BasinMemory` keeps the start and end points of every local search of a run (with their
+values) and answers whether a new start lies within ``r_k`` of one of them that is at least as
+good (MLSL's single-linkage test: a start better than every remembered point near it lies in
+a basin not yet descended, so it is searched). The chain driver consults it for any
 stage given the chain option ``memory`` (``bfgs(top=4, memory=True)``), so every local stage,
 third-party ones included, can use it without code of its own.
 """
@@ -60,6 +62,7 @@ class BasinMemory:
         self.n = width.size
         self.sigma = float(sigma)
         self._points: list[np.ndarray] = []
+        self._values: list[float] = []
 
     def __len__(self) -> int:
         return len(self._points)
@@ -67,19 +70,24 @@ class BasinMemory:
     def _unit(self, x: np.ndarray) -> np.ndarray:
         return (np.asarray(x, dtype=float) - self.origin) / self.scale
 
-    def add(self, *points: np.ndarray | None) -> None:
-        """Remember the start or end point(s) of a local search (``None`` is skipped)."""
-        for x in points:
-            if x is not None and np.all(np.isfinite(x)):
-                self._points.append(self._unit(x))
+    def add(self, x: np.ndarray | None, f: float | None = None) -> None:
+        """Remember a start or end point of a local search and its value (``None``: unknown,
+        taken as ``-inf``, so it blocks every start near it); ``x=None`` is skipped."""
+        if x is not None and np.all(np.isfinite(x)):
+            self._points.append(self._unit(x))
+            self._values.append(-np.inf if f is None else float(f))
 
     def radius(self, samples: int) -> float:
         """The critical distance after ``samples`` evaluations."""
         return critical_distance(self.n, samples, self.sigma)
 
-    def is_new(self, x: np.ndarray, samples: int) -> bool:
-        """Whether ``x`` lies farther than ``r_k`` (``k = samples``) from every remembered point."""
+    def is_new(self, x: np.ndarray, samples: int, f: float | None = None) -> bool:
+        """Whether a start ``x`` (value ``f``; ``None``: unknown) may be searched: no remembered
+        point at least as good as ``f`` lies within ``r_k`` (``k = samples``) of it."""
         if not self._points:
             return True
         d2 = np.sum((np.asarray(self._points) - self._unit(x)) ** 2, axis=1)
-        return bool(d2.min() > self.radius(samples) ** 2)
+        near = d2 <= self.radius(samples) ** 2
+        if f is not None:
+            near &= np.asarray(self._values) <= f
+        return not bool(near.any())

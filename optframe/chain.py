@@ -323,7 +323,7 @@ def _run_stage(algorithm: Algorithm, options: StageOptions, run: RunContext, sta
                     outcome = algorithm.run(ev, start, rng, stopping)
                 finally:
                     if memory is not None:
-                        memory.add(start.best(), ev.scope_x)
+                        _remember(memory, start, ev)
             else:
                 outcome = _multistart(algorithm, options.top, ev, start, rng, stopping, refined, memory)
             reason, detail, stopped = outcome.stop_reason, outcome.message, False
@@ -347,13 +347,23 @@ def _run_stage(algorithm: Algorithm, options: StageOptions, run: RunContext, sta
     return outcome, result, stopped
 
 
+def _remember(memory: BasinMemory, start: Start, ev: Evaluator) -> None:
+    """Record a local search's start (with its value when known) and its end (the scope's best)."""
+    ranked = start.ranked()
+    if not ranked.empty:
+        memory.add(ranked.points[0], None if ranked.values is None else float(ranked.values[0]))
+    if ev.scope_x is not None:
+        memory.add(ev.scope_x, ev.scope_f)
+
+
 def _new_starts(start: Start, memory: BasinMemory, ev: Evaluator, k: int) -> Start | None:
     """The (up to ``k``) best start points farther than the critical distance from every
     remembered basin point; ``None`` when there is none. An empty start stays empty."""
     ranked = start.ranked()
     if ranked.empty:
         return start
-    keep = [i for i, x in enumerate(ranked.points) if memory.is_new(x, ev.nfev)][:k]
+    values = [None] * len(ranked.points) if ranked.values is None else ranked.values.tolist()
+    keep = [i for i, (x, f) in enumerate(zip(ranked.points, values)) if memory.is_new(x, ev.nfev, f)][:k]
     if not keep:
         return None
     return Start(ranked.points[keep], None if ranked.values is None else ranked.values[keep])
@@ -385,13 +395,13 @@ def _multistart(algorithm: Algorithm, top: int, ev: Evaluator, start: Start, rng
     for x, f in zip(points, values):
         ev.begin_scope()
         single = Start() if x is None else Start(x[None, :], None if f is None else np.array([f]))
-        if memory is not None and x is not None and refined.reasons and not memory.is_new(x, ev.nfev):
-            continue  # an earlier start of this stage ended near it
+        if memory is not None and x is not None and refined.reasons and not memory.is_new(x, ev.nfev, f):
+            continue  # an earlier start of this stage ended near it, as good or better
         try:
             sub = algorithm.run(ev, single, rng, stopping)
         finally:
             if memory is not None:
-                memory.add(x, ev.scope_x)
+                _remember(memory, single, ev)
         refined.reasons.append(sub.stop_reason)
         keep_start = ev.scope_x is None or (f is not None and f <= ev.scope_f)
         if keep_start and x is None:

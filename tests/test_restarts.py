@@ -181,6 +181,15 @@ def test_basin_memory_scales_the_box():
         BasinMemory(np.zeros(2), np.ones(2), sigma=0)
 
 
+def test_basin_memory_lets_better_starts_through():
+    """MLSL's single-linkage test: a start better than every remembered point near it is new."""
+    mem = BasinMemory(np.zeros(2), np.ones(2))
+    mem.add(np.array([0.5, 0.5]), 3.0)
+    near = np.array([0.5 + 0.5 * mem.radius(100), 0.5])
+    assert not mem.is_new(near, 100, 4.0) and not mem.is_new(near, 100)  # worse, or unknown: blocked
+    assert mem.is_new(near, 100, 2.0)
+
+
 def test_memory_skips_starts_near_known_basins():
     """On a convex function every local search ends at the same point: with memory, a start
     next to that point is not searched again, and the restart loop ends once nothing is new."""
