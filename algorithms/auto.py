@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
 
@@ -23,10 +23,10 @@ from optframe.result import Result
 
 #: The budget assumed when a run has none (then a time limit or the user's target ends it).
 UNBOUNDED_PLAN_BUDGET = 100_000
-#: The largest share of the budget one local search (or the Powell pass) may spend.
+#: The largest share of the budget one local search (or the axis scan) may spend.
 LOCAL_SHARE = 0.1
 
-LocalChoice = Literal["auto", "bfgs", "bobyqa", "powell", "sbplx", "lm"]
+LocalChoice = Literal["auto", "bfgs", "bobyqa", "powell", "sbplx", "lm", "lbfgsb"]
 GlobalChoice = Literal["auto", "cma", "em"]
 ProbeChoice = Literal["scan", "powell", "off"]
 
@@ -34,7 +34,7 @@ ProbeChoice = Literal["scan", "powell", "off"]
 @dataclass(frozen=True)
 class AutoParams(Params):
     local: LocalChoice = param("auto", "the local stage (auto: bfgs with an analytic gradient, lm with residuals, "
-                                       "else bobyqa)")
+                                       "lbfgsb on a smooth problem, else bobyqa)")
     explorer: GlobalChoice = param("auto", "the restarted global stage (auto: cma when pycma is installed, else em)")
     probe: ProbeChoice = param("scan", "begin with a sample, then an axis scan (scan) or a Powell pass (powell) and "
                                        "the local stage; off: go straight to the restarts")
@@ -47,18 +47,25 @@ def plan(n: int, budget: float, *, has_gradient: bool, has_residuals: bool = Fal
     """The spec ``auto`` runs on an ``n``-dimensional box with ``budget`` evaluations.
 
     1. **Probe** (cheap, often enough): a uniform sample of ``10 n`` points (at least 20, at
-       most 5 % of the budget), the local stage from its best point, then Powell's method from
-       the best point so far: its bounded line searches along the axes span the whole box, so on
-       separable functions (and many non-smooth ones) it finds what a descent method cannot.
+       most 5 % of the budget), the local stage from its best point, an axis scan (a grid along
+       each axis, global in 1-D: it solves separable functions whatever their number of local
+       minima; ``probe="powell"``: Powell's method instead), and the local stage again from the
+       best point so far.
     2. **Restarts until the budget, target or time ends the run**: the global stage (CMA-ES,
        population doubled at every restart as IPOP-CMA-ES does; EM sized by
-       :mod:`optframe.sizing` when pycma is missing) followed by the local stage from its best
-       point unless that point lies within MLSL's critical distance of a basin already searched
-       (:mod:`optframe.basins`).
+       :mod:`optframe.sizing` when pycma is missing), the local stage from its best point, then
+       an MLSL step (a fresh uniform sample, the local stage from its best point). Every local
+       search has basin memory (:mod:`optframe.basins`): it is skipped when its start lies within
+       MLSL's critical distance of a start or end point at least as good.
 
-    The local stage is BFGS when the gradient is analytic (cheap and exact), Levenberg-Marquardt
-    when the problem has residuals, else BOBYQA (no finite differences: 2n evaluations per
-    gradient would cost more than its quadratic models, and it copes with noise in the last digits).
+    Every local search (and the axis scan) may spend at most ``local_share`` of the budget: on
+    ill-conditioned or noisy functions a local method can crawl for the whole budget where the
+    global stage would solve it.
+
+    The local stage: BFGS when the gradient is analytic (cheap and exact), Levenberg-Marquardt
+    when the problem has residuals, L-BFGS-B on scipy's forward differences when the problem
+    says it is smooth (``problem.smooth is True``), else BOBYQA (no finite differences: it
+    copes with noise and kinks better; the problem may be anything).
     """
     budget = UNBOUNDED_PLAN_BUDGET if not math.isfinite(budget) else budget
     refine = _local(local, has_gradient, has_residuals, smooth)
@@ -84,12 +91,16 @@ def plan(n: int, budget: float, *, has_gradient: bool, has_residuals: bool = Fal
 
 
 def _local(choice: str, has_gradient: bool, has_residuals: bool, smooth: bool | None) -> str:
+    if choice == "lbfgsb":
+        return "scipy:lbfgsb"
     if choice != "auto":
         return choice
     if has_residuals:
         return "lm"
     if has_gradient:
         return "bfgs"
+    if smooth is True:
+        return "scipy:lbfgsb"
     return "bobyqa"
 
 
@@ -109,8 +120,8 @@ class Auto(CompositeStage):
     """The default method: a portfolio planned from the problem's properties (see :func:`plan`).
 
     Uses the whole budget unless the run's target is reached (then it stops there): a probe
-    (sample, local search, Powell pass), then restarts of a global stage with growing population,
-    each followed by a local search away from the basins already searched.
+    (sample, local search, axis scan, local search), then restarts of a global stage with growing
+    population, each followed by local searches away from the basins already searched.
     """
 
     name = "auto"
@@ -132,6 +143,3 @@ class Auto(CompositeStage):
         chain = Chain.from_spec(self.plan_for(ev.problem, ev.remaining))
         outcome, results, stopped, _ = run_items(chain, run, start, rng)
         return outcome, results, stopped
-
-    def describe(self, problem: Any, max_evals: float | None = None) -> str:
-        return self.plan_for(problem, max_evals)

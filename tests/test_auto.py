@@ -64,3 +64,9 @@ def test_auto_on_the_hedar_michalewicz5():
     p = optframe.make_problem("hedar:michalewicz(n=5)")
     wins = sum(optframe.minimize(p, seed=s, max_evals=20_000, target=p.f_star + 1e-7).success for s in range(3))
     assert wins == 3
+
+
+def test_a_smooth_problem_without_gradient_gets_lbfgsb():
+    assert "scipy:lbfgsb(memory=True" in plan(4, 10_000, has_gradient=False, smooth=True)
+    assert "bobyqa(memory=True" in plan(4, 10_000, has_gradient=False, smooth=False)
+    assert "bfgs(memory=True" in plan(4, 10_000, has_gradient=True, smooth=True)
