@@ -47,7 +47,8 @@ def plan(n: int, budget: float, *, has_gradient: bool, has_residuals: bool = Fal
     """The spec ``auto`` runs on an ``n``-dimensional box with ``budget`` evaluations.
 
     1. **Probe** (cheap, often enough): a uniform sample of ``10 n`` points (at least 20, at
-       most 5 % of the budget), the local stage from its best point, an axis scan (a grid along
+       most 5 % of the budget; one point when the gradient is analytic, since a local search
+       then costs about as much as a sample), the local stage from its best point, an axis scan (a grid along
        each axis, global in 1-D: it solves separable functions whatever their number of local
        minima; ``probe="powell"``: Powell's method instead), and the local stage again from the
        best point so far.
@@ -72,7 +73,10 @@ def plan(n: int, budget: float, *, has_gradient: bool, has_residuals: bool = Fal
     explore = _explorer(explorer)
     steps = []
     cap = max(10 * n, int(local_share * budget))  # no local search may eat the budget (slow on ill-conditioned, noisy f)
-    sample = int(min(max(20, 10 * n), max(1, 0.05 * budget)))
+    # the sample that picks each local search's start: 10 n points (at least 20, at most 5 % of
+    # the budget); with an analytic gradient a local search costs about as much as a sample, so
+    # it starts at once from one uniform point (MLSL's many cheap descents)
+    sample = 1 if has_gradient else int(min(max(20, 10 * n), max(1, 0.05 * budget)))
     if probe != "off":
         grid = int(min(64, max(8, local_share * budget / n - 30)))  # a sweep costs about local_share of the budget
         scan = f"axis_scan(grid={grid}, polish=10, budget={cap})" if probe == "scan" else f"powell(budget={cap})"
