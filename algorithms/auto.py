@@ -40,13 +40,16 @@ class AutoParams(Params):
                                        "the local stage; off: go straight to the restarts")
     local_share: float = param(LOCAL_SHARE, "the largest share of the budget one local search may spend",
                                low=0, high=1, low_open=True)
+    sample: int = param(3, "points per dimension of the sample that picks a local search's start (at least 20, "
+                            "at most 5 % of the budget; one point with an analytic gradient)", low=1)
 
 
 def plan(n: int, budget: float, *, has_gradient: bool, has_residuals: bool = False, smooth: bool | None = None,
-         local: str = "auto", explorer: str = "auto", probe: str = "scan", local_share: float = LOCAL_SHARE) -> str:
+         local: str = "auto", explorer: str = "auto", probe: str = "scan", local_share: float = LOCAL_SHARE,
+         sample_per_dim: int = 3) -> str:
     """The spec ``auto`` runs on an ``n``-dimensional box with ``budget`` evaluations.
 
-    1. **Probe** (cheap, often enough): a uniform sample of ``10 n`` points (at least 20, at
+    1. **Probe** (cheap, often enough): a uniform sample of ``3 n`` points (at least 20, at
        most 5 % of the budget; one point when the gradient is analytic, since a local search
        then costs about as much as a sample), the local stage from its best point, an axis scan (a grid along
        each axis, global in 1-D: it solves separable functions whatever their number of local
@@ -73,10 +76,10 @@ def plan(n: int, budget: float, *, has_gradient: bool, has_residuals: bool = Fal
     explore = _explorer(explorer)
     steps = []
     cap = max(10 * n, int(local_share * budget))  # no local search may eat the budget (slow on ill-conditioned, noisy f)
-    # the sample that picks each local search's start: 10 n points (at least 20, at most 5 % of
+    # the sample that picks each local search's start: 3 n points (at least 20, at most 5 % of
     # the budget); with an analytic gradient a local search costs about as much as a sample, so
     # it starts at once from one uniform point (MLSL's many cheap descents)
-    sample = 1 if has_gradient else int(min(max(20, 10 * n), max(1, 0.05 * budget)))
+    sample = 1 if has_gradient else int(min(max(20, sample_per_dim * n), max(1, 0.05 * budget)))
     if probe != "off":
         grid = int(min(64, max(8, local_share * budget / n - 30)))  # a sweep costs about local_share of the budget
         scan = f"axis_scan(grid={grid}, polish=10, budget={cap})" if probe == "scan" else f"powell(budget={cap})"
@@ -139,7 +142,7 @@ class Auto(CompositeStage):
         p = self.params
         return plan(problem.n, math.inf if max_evals is None else max_evals, has_gradient=problem.has_gradient,
                     has_residuals=problem.has_residuals, smooth=getattr(problem, "smooth", None),
-                    local=p.local, explorer=p.explorer, probe=p.probe, local_share=p.local_share)
+                    local=p.local, explorer=p.explorer, probe=p.probe, local_share=p.local_share, sample_per_dim=p.sample)
 
     def run_in(self, run: RunContext, start: Start,
                rng: np.random.Generator) -> tuple[Outcome | None, list[Result], bool]:

@@ -24,13 +24,14 @@ def test_plan_follows_what_the_problem_offers():
     assert "bfgs(memory=True, budget=1000)" in plan(5, 10_000, has_gradient=True)
     assert "bobyqa(memory=True, budget=1000)" in plan(5, 10_000, has_gradient=False)
     assert "lm(memory=True, budget=1000)" in plan(5, 10_000, has_gradient=True, has_residuals=True)
-    mlsl = "random_search(batch=50, max_iter=1)>bobyqa(memory=True, budget=1000)"
+    mlsl = "random_search(batch=20, max_iter=1)>bobyqa(memory=True, budget=1000)"
     assert plan(5, 10_000, has_gradient=False, explorer="em").endswith(
         f"(em(m=auto, max_iter=auto)>bobyqa(top=3, memory=True, budget=1000)>{mlsl})*(grow=2, max_population=160)")
     assert plan(5, 10_000, has_gradient=False, explorer="cma").endswith(
         f"(cma>bobyqa(memory=True, budget=1000)>{mlsl})*(grow=2)")
     assert plan(2, 2_000, has_gradient=False).startswith("random_search(batch=20, max_iter=1)")
-    assert plan(10, 1_000, has_gradient=False).startswith("random_search(batch=50, max_iter=1)")  # 5 % of the budget
+    assert plan(10, 1_000, has_gradient=False).startswith("random_search(batch=30, max_iter=1)")  # 3 n
+    assert plan(10, 400, has_gradient=False).startswith("random_search(batch=20, max_iter=1)")  # 5 % of the budget
     assert plan(10, 1_000, has_gradient=True).startswith("random_search(batch=1, max_iter=1)")  # a descent at once
     assert "axis_scan(grid=64, polish=10, budget=1000)" in plan(5, 10_000, has_gradient=True)
     assert "axis_scan(grid=8," in plan(10, 2_000, has_gradient=True)
