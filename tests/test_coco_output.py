@@ -156,3 +156,43 @@ def test_ecdf_per_dimension_and_group(tiny, tmp_path):
     rep = report(root / "tiny.sqlite", plots=tmp_path)
     names = sorted(p.name for p in rep.plots)
     assert "bbob_tiny_ecdf_2d.png" in names and "bbob_tiny_ecdf_3d.png" in names
+
+
+def test_dat_keeps_coco_target_levels_and_tdat_its_checkpoints():
+    from optframe.studies.coco import budget_rows, target_rows
+
+    # levels floor(5 log10 gap): 3, 2, -2, -2, -6, -inf (f_opt reached)
+    assert target_rows(np.array([5.0, 3.0, 0.5, 0.4, 0.09, 0.0])) == [0, 1, 2, 4, 5]
+    assert target_rows(np.array([5.0, 4.9])) == [0, 1]  # the last improvement is always kept
+    rows = budget_rows(np.array([1, 3, 10]), nfev=12, dim=2)
+    evals = [e for e, _ in rows]
+    assert evals[:3] == [1, 2, 3] and evals[-1] <= 12 and evals == sorted(set(evals))
+    assert dict(rows)[2] == 0 and dict(rows)[3] == 1 and dict(rows)[10] == 2
+
+
+def test_the_kept_dat_lines_give_every_coco_targets_first_hit():
+    from optframe.studies.coco import target_rows
+
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        gaps = np.sort(10 ** rng.uniform(-10, 3, rng.integers(1, 300)))[::-1]  # improvements
+        gaps[-1] = 0.0 if rng.random() < 0.3 else gaps[-1]
+        evals = np.cumsum(rng.integers(1, 20, gaps.size))
+        kept = target_rows(gaps)
+        targets = 10.0 ** (np.arange(10, -41, -1) / 5)  # cocopp's 51 levels, 1e2 ... 1e-8
+        assert targets.size == 51
+        for target in targets:
+            full = evals[gaps <= target]
+            thin = evals[kept][gaps[kept] <= target]
+            assert (full.size == 0 and thin.size == 0) or full[0] == thin[0]
+
+
+def test_the_command_line_writes_coco_data(tiny, tmp_path, capsys):
+    from optframe.cli import main
+
+    root, _, _ = tiny
+    assert main(["study", "report", str(root / "tiny.sqlite"), "--printed", "--coco", str(tmp_path / "c")]) == 0
+    err = capsys.readouterr().err
+    assert "python -m cocopp" in err and (tmp_path / "c" / "bbob_tables.md").is_file()
+    assert sorted(p.name for p in (tmp_path / "c").iterdir() if p.is_dir()) == ["cma_bipop", "em_bfgs"]
+    assert (tmp_path / "c" / "em_bfgs" / "bbobexp_f15.info").is_file()
