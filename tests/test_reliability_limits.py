@@ -215,7 +215,7 @@ def test_scipy_keywords_without_a_meaning_here_are_explained(kwargs, message):
 
 def test_a_chain_stage_parameter_is_still_called_ambiguous():
     with pytest.raises(ParameterError, match=r"options \['m'\] are ambiguous for the chain"):
-        optframe.minimize(lambda x: float(x @ x), [(-1, 1)] * 2, m=5)
+        optframe.minimize(lambda x: float(x @ x), [(-1, 1)] * 2, method="em>bfgs", m=5)
 
 
 def test_an_objective_returning_none_says_none():

@@ -317,6 +317,16 @@ class LnBobyqa(NloptLocal):
     algorithm = "LN_BOBYQA"
 
 
+class LnNewuoa(NloptLocal):
+    """NLopt LN_NEWUOA_BOUND: NEWUOA's quadratic models without derivatives (Powell 2006), bounded.
+
+    Not a registered peer: the base of the ``newuoa`` local stage.
+    """
+
+    name = "nlopt:ln_newuoa_bound"
+    algorithm = "LN_NEWUOA_BOUND"
+
+
 class LnNelderMead(NloptLocal):
     """NLopt LN_NELDERMEAD: Nelder-Mead simplex with NLopt's bound handling."""
 

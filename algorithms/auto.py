@@ -1,0 +1,152 @@
+"""``auto``: the default method, a portfolio chosen from what the problem offers.
+
+Like nevergrad's NGOpt it chooses by problem properties, never by problem name; unlike a
+special case it is only a plan written in the chain language, so the stages it runs are the
+ordinary ones and each shows in ``Result.stages``. :func:`plan` returns the spec, and
+``optframe.make_algorithm("auto").plan_for(problem, max_evals)`` shows it for a given problem.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from optframe.algorithm import Outcome, Start
+from optframe.chain import Chain, CompositeStage, RunContext, run_items
+from optframe.params import Params, param
+from optframe.problem import Problem
+from optframe.registry import algorithms
+from optframe.result import Result
+
+#: The budget assumed when a run has none (then a time limit or the user's target ends it).
+UNBOUNDED_PLAN_BUDGET = 100_000
+#: The largest share of the budget one local search (or the axis scan) may spend.
+LOCAL_SHARE = 0.1
+
+LocalChoice = Literal["auto", "bfgs", "bobyqa", "powell", "sbplx", "lm", "lbfgsb"]
+GlobalChoice = Literal["auto", "cma", "em"]
+ProbeChoice = Literal["scan", "powell", "off"]
+
+
+@dataclass(frozen=True)
+class AutoParams(Params):
+    local: LocalChoice = param("auto", "the local stage (auto: bfgs with an analytic gradient, lm with residuals, "
+                                       "lbfgsb on a smooth problem, else bobyqa)")
+    explorer: GlobalChoice = param("auto", "the restarted global stage (auto: cma when pycma is installed, else em)")
+    probe: ProbeChoice = param("scan", "begin with a sample, then an axis scan (scan) or a Powell pass (powell) and "
+                                       "the local stage; off: go straight to the restarts")
+    local_share: float = param(LOCAL_SHARE, "the largest share of the budget one local search may spend",
+                               low=0, high=1, low_open=True)
+    sample: int = param(3, "points per dimension of the sample that picks a local search's start (at least 20, "
+                            "at most 5 % of the budget; one point with an analytic gradient)", low=1)
+
+
+def plan(n: int, budget: float, *, has_gradient: bool, has_residuals: bool = False, smooth: bool | None = None,
+         local: str = "auto", explorer: str = "auto", probe: str = "scan", local_share: float = LOCAL_SHARE,
+         sample_per_dim: int = 3) -> str:
+    """The spec ``auto`` runs on an ``n``-dimensional box with ``budget`` evaluations.
+
+    1. **Probe** (cheap, often enough): a uniform sample of ``3 n`` points (at least 20, at
+       most 5 % of the budget; one point when the gradient is analytic, since a local search
+       then costs about as much as a sample), the local stage from its best point, an axis scan (a grid along
+       each axis, global in 1-D: it solves separable functions whatever their number of local
+       minima; ``probe="powell"``: Powell's method instead), and the local stage again from the
+       best point so far.
+    2. **Restarts until the budget, target or time ends the run**: the global stage (CMA-ES,
+       population doubled at every restart as IPOP-CMA-ES does; EM sized by
+       :mod:`optframe.sizing` when pycma is missing), the local stage from its best point, then
+       an MLSL step (a fresh uniform sample, the local stage from its best point). Every local
+       search has basin memory (:mod:`optframe.basins`): it is skipped when its start lies within
+       MLSL's critical distance of a start or end point at least as good.
+
+    Every local search (and the axis scan) may spend at most ``local_share`` of the budget: on
+    ill-conditioned or noisy functions a local method can crawl for the whole budget where the
+    global stage would solve it.
+
+    The local stage: BFGS when the gradient is analytic (cheap and exact), Levenberg-Marquardt
+    when the problem has residuals, L-BFGS-B on scipy's forward differences when the problem
+    says it is smooth (``problem.smooth is True``), else BOBYQA (no finite differences: it
+    copes with noise and kinks better; the problem may be anything).
+    """
+    budget = UNBOUNDED_PLAN_BUDGET if not math.isfinite(budget) else budget
+    refine = _local(local, has_gradient, has_residuals, smooth)
+    explore = _explorer(explorer)
+    steps = []
+    cap = max(10 * n, int(local_share * budget))  # no local search may eat the budget (slow on ill-conditioned, noisy f)
+    # the sample that picks each local search's start: 3 n points (at least 20, at most 5 % of
+    # the budget); with an analytic gradient a local search costs about as much as a sample, so
+    # it starts at once from one uniform point (MLSL's many cheap descents)
+    sample = 1 if has_gradient else int(min(max(20, sample_per_dim * n), max(1, 0.05 * budget)))
+    if probe != "off":
+        grid = int(min(64, max(8, local_share * budget / n - 30)))  # a sweep costs about local_share of the budget
+        scan = f"axis_scan(grid={grid}, polish=10, budget={cap})" if probe == "scan" else f"powell(budget={cap})"
+        steps.append(f"random_search(batch={sample}, max_iter=1)>{refine}(memory=True, budget={cap})>{scan}"
+                     f">{refine}(memory=True, budget={cap})")
+    # each restart: the global stage (fresh), the local stage from its best point, then an MLSL
+    # step: a fresh uniform sample and the local stage from its best point, both skipped near known basins
+    mlsl = f"random_search(batch={sample}, max_iter=1)>{refine}(memory=True, budget={cap})"
+    if explore == "cma":
+        steps.append(f"(cma>{refine}(memory=True, budget={cap})>{mlsl})*(grow=2)")
+    else:
+        # EM's forces cost O(m^2 n): its population doubles up to 160 points only
+        steps.append(f"(em(m=auto, max_iter=auto)>{refine}(top=3, memory=True, budget={cap})>{mlsl})"
+                     "*(grow=2, max_population=160)")
+    return ">".join(steps)
+
+
+def _local(choice: str, has_gradient: bool, has_residuals: bool, smooth: bool | None) -> str:
+    if choice == "lbfgsb":
+        return "scipy:lbfgsb"
+    if choice != "auto":
+        return choice
+    if has_residuals:
+        return "lm"
+    if has_gradient:
+        return "bfgs"
+    if smooth is True:
+        return "scipy:lbfgsb"
+    return "bobyqa"
+
+
+def _explorer(choice: str) -> str:
+    if choice != "auto":
+        return choice
+    return "cma" if "cma" in algorithms and _importable("cma") else "em"
+
+
+def _importable(module: str) -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec(module) is not None
+
+
+class Auto(CompositeStage):
+    """The default method: a portfolio planned from the problem's properties (see :func:`plan`).
+
+    Uses the whole budget unless the run's target is reached (then it stops there): a probe
+    (sample, local search, axis scan, local search), then restarts of a global stage with growing
+    population, each followed by local searches away from the basins already searched.
+    """
+
+    name = "auto"
+    Params = AutoParams
+    role = "global"
+    stochastic = True
+    needs_finite_bounds = True
+
+    def plan_for(self, problem: Problem, max_evals: float | None) -> str:
+        """The spec this stage runs on ``problem`` with ``max_evals`` evaluations left."""
+        p = self.params
+        return plan(problem.n, math.inf if max_evals is None else max_evals, has_gradient=problem.has_gradient,
+                    has_residuals=problem.has_residuals, smooth=getattr(problem, "smooth", None),
+                    local=p.local, explorer=p.explorer, probe=p.probe, local_share=p.local_share, sample_per_dim=p.sample)
+
+    def run_in(self, run: RunContext, start: Start,
+               rng: np.random.Generator) -> tuple[Outcome | None, list[Result], bool]:
+        ev = run.evaluator
+        chain = Chain.from_spec(self.plan_for(ev.problem, ev.remaining))
+        outcome, results, stopped, _ = run_items(chain, run, start, rng)
+        return outcome, results, stopped
