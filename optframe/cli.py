@@ -59,7 +59,8 @@ def run_guarded(args: argparse.Namespace, interrupted: str = "interrupted") -> i
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="optframe", description="Pluggable bounded optimisation (EM-MDFP and friends).")
+    parser = argparse.ArgumentParser(prog="optframe",
+                                     description="Pluggable bounded optimisation (EM-MDFP and friends).")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     _add_list(sub)
     _add_solve(sub)

@@ -191,7 +191,9 @@ class Evaluator:
     @property
     def trace(self) -> np.ndarray:
         """``(m, 2)`` array of ``(nfev, best f)`` at every improvement of the best value."""
-        return np.column_stack([np.asarray(self._trace_nfev, dtype=float), np.asarray(self._trace_f)]) if self._trace_f else np.empty((0, 2))
+        if not self._trace_f:
+            return np.empty((0, 2))
+        return np.column_stack([np.asarray(self._trace_nfev, dtype=float), np.asarray(self._trace_f)])
 
     # ----------------------------------------------------------------- evaluation
     def __call__(self, x: np.ndarray) -> float:
@@ -260,7 +262,8 @@ class Evaluator:
     def _rows_in_time(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
         """Evaluate a batch point by point while the clock allows (a problem that loops over its
         points anyway loses nothing); returns the evaluated rows, their values, and whether the
-        limit cut the batch. The first row always runs: the caller checked the clock before it."""
+        limit cut the batch. The first row always runs: the caller checked the clock before it.
+        """
         values = np.empty(X.shape[0])
         for i in range(X.shape[0]):
             if i and time.perf_counter() > self._deadline:
@@ -288,7 +291,8 @@ class Evaluator:
 
     def value_and_grad(self, x: np.ndarray) -> tuple[float, np.ndarray]:
         """``(f(x), grad f(x))``: one evaluation and one gradient call, computed together when the
-        problem shares the work (e.g. forward kinematics)."""
+        problem shares the work (e.g. forward kinematics).
+        """
         x = self._point(x)
         if self._g is None:
             f = self(x)
@@ -310,7 +314,8 @@ class Evaluator:
     def residuals(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Residuals ``r (m,)`` and their Jacobian ``J (m, n)`` at one point, for least-squares
         stages: counted as one evaluation and one gradient call. The best-point record uses
-        the problem's own value ``f(x)``, so it agrees with every other stage of a chain."""
+        the problem's own value ``f(x)``, so it agrees with every other stage of a chain.
+        """
         x = self._point(x)
         if not self.problem.has_residuals:
             raise TypeError(f"{self.problem.name} has no residuals; a least-squares stage cannot run on it")
@@ -321,7 +326,8 @@ class Evaluator:
         J = np.asarray(self._user(self.problem._residual_jacobian, X), dtype=float)[0]
         f = float(self._user(self._f, X)[0])
         if J.shape != (r.size, self.n):
-            raise ShapeError(f"{self.problem.name}: residual Jacobian has shape {J.shape}, expected ({r.size}, {self.n})")
+            raise ShapeError(f"{self.problem.name}: residual Jacobian has shape {J.shape}, "
+                             f"expected ({r.size}, {self.n})")
         self.nfev += 1
         self.njev += 1
         self._settle(x, f)
@@ -450,7 +456,8 @@ class Evaluator:
 
     def _settle(self, x: np.ndarray, f: float) -> float:
         """The value of the point just counted, through the policy: NaN or -inf stops the run
-        (or becomes +inf), and a new best is recorded at the current count."""
+        (or becomes +inf), and a new best is recorded at the current count.
+        """
         if f != f or f == -math.inf:
             f = self._nonfinite_value(x, f)
         if f < self.scope_f:
@@ -491,7 +498,8 @@ class Evaluator:
         """Record the points before a batch's best that already improved the run's best, in
         evaluation order, so that first-hit counts (and so ERT and runtime ECDFs) are exact
         for population methods too. The batch's best is recorded after them and raises the
-        target signal if any of them reached it."""
+        target signal if any of them reached it.
+        """
         if values.size > _SMALL_N:  # a record is a value below every earlier one and the run's best
             prior = np.minimum(self.best_f, np.concatenate(([math.inf], np.minimum.accumulate(values)[:-1])))
             records = np.flatnonzero(values < prior).tolist()

@@ -250,8 +250,10 @@ class FunctionProblem(Problem):
         try:
             return func(x.copy())
         except Exception as exc:
-            where = f"x = {format_point(x)}" if x.ndim == 1 else f"a batch of {x.shape[0]} points, first {format_point(x[0])}"
-            raise ObjectiveError(f"{self.name}: user function raised {type(exc).__name__}: {exc} at {where}", x) from exc
+            where = (f"x = {format_point(x)}" if x.ndim == 1
+                     else f"a batch of {x.shape[0]} points, first {format_point(x[0])}")
+            raise ObjectiveError(f"{self.name}: user function raised {type(exc).__name__}: {exc} at {where}",
+                                 x) from exc
 
     def _scalar(self, value: Any, x: np.ndarray) -> float:
         if value is None:  # np.asarray(None, dtype=float) is NaN: say what really happened
@@ -274,7 +276,8 @@ class FunctionProblem(Problem):
         g = np.asarray(grads, dtype=float)
         if g.size == X.size:
             return g.reshape(X.shape)
-        raise ShapeError(f"{self.name}: gradient has shape {g.shape}, expected {X.shape[1:] if X.shape[0] == 1 else X.shape}")
+        expected = X.shape[1:] if X.shape[0] == 1 else X.shape
+        raise ShapeError(f"{self.name}: gradient has shape {g.shape}, expected {expected}")
 
 
 def as_problem(fun: Any, bounds: Any = None, *, jac: Any = None, vectorized: bool = False) -> Problem:

@@ -9,11 +9,10 @@ from __future__ import annotations
 
 import hashlib
 from collections.abc import Sequence
-from typing import Union
 
 import numpy as np
 
-SeedLike = Union[None, int, np.random.SeedSequence, np.random.Generator]
+SeedLike = int | np.random.SeedSequence | np.random.Generator | None
 
 
 def key_to_int(part: object) -> int:

@@ -44,9 +44,10 @@ def default_method(T: np.ndarray) -> None:
         its.append(res.iterations)
         starts.append(res.starts)
     t = np.array(times) * 1e3
-    print(f"default method ('auto'): {ok}/{len(T)} solved ({100 * ok / len(T):.1f} %) at 1e-6 m / 1e-6 rad inside the limits")
-    print(f"  time per target: median {np.median(t):.3f} ms, mean {t.mean():.3f} ms, p90 {np.percentile(t, 90):.3f} ms, "
-          f"p99 {np.percentile(t, 99):.3f} ms, max {t.max():.3f} ms")
+    print(f"default method ('auto'): {ok}/{len(T)} solved ({100 * ok / len(T):.1f} %) "
+          "at 1e-6 m / 1e-6 rad inside the limits")
+    print(f"  time per target: median {np.median(t):.3f} ms, mean {t.mean():.3f} ms, "
+          f"p90 {np.percentile(t, 90):.3f} ms, p99 {np.percentile(t, 99):.3f} ms, max {t.max():.3f} ms")
     print(f"  iterations: median {statistics.median(its)}, mean {np.mean(its):.2f}, max {max(its)}; "
           f"starts: median {statistics.median(starts)}, max {max(starts)}")
 

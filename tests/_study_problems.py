@@ -78,7 +78,8 @@ class Fail(optframe.Algorithm[FailParams]):
 
     def run(self, evaluator, start, rng, stopping):
         if self.params.after:
-            evaluator.batch(evaluator.lower + rng.random((self.params.after, evaluator.n)) * (evaluator.upper - evaluator.lower))
+            span = evaluator.upper - evaluator.lower
+            evaluator.batch(evaluator.lower + rng.random((self.params.after, evaluator.n)) * span)
         raise RuntimeError(f"boom after {self.params.after} evaluations")
 
 
@@ -160,7 +161,7 @@ def snapshot(path) -> tuple[list, list]:
         keep = [c for c in cols if c not in ("time", "wall_time", "finished_at", "traceback")]
         rows = []
         for row in db.execute(f"SELECT {', '.join(keep)} FROM runs ORDER BY study, algorithm, problem, repetition"):
-            d = dict(zip(keep, row))
+            d = dict(zip(keep, row, strict=True))
             if d["stages"] is not None:
                 d["stages"] = [{k: v for k, v in s.items() if k != "time"} for s in json.loads(d["stages"])]
             rows.append(d)

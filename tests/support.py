@@ -4,6 +4,7 @@ the evaluator, by wrapping the user's function."""
 from __future__ import annotations
 
 import numpy as np
+
 import optframe
 
 

@@ -25,7 +25,8 @@ def test_nan_bounds():
 
 
 def test_infinite_bounds_where_finite_ones_are_needed():
-    with pytest.raises(BoundsError, match=r"random_search .*needs finite bounds, but variable 0 has bounds \[-inf, 1.0\]"):
+    with pytest.raises(BoundsError,
+                       match=r"random_search .*needs finite bounds, but variable 0 has bounds \[-inf, 1.0\]"):
         optframe.minimize(sphere, [(None, 1), (0, 1)], method="random_search")
 
 
@@ -44,7 +45,8 @@ def test_bounds_shape_mismatch():
 
 
 def test_x0_outside_the_bounds():
-    with pytest.raises(OutOfBoundsError, match=r"x0 \[0.5, 3\] is outside the bounds: variable 1 = 3.0 not in \[0.0, 1.0\]"):
+    with pytest.raises(OutOfBoundsError,
+                       match=r"x0 \[0.5, 3\] is outside the bounds: variable 1 = 3.0 not in \[0.0, 1.0\]"):
         optframe.minimize(sphere, [(0, 1), (0, 1)], x0=[0.5, 3])
 
 
@@ -64,7 +66,8 @@ def test_unknown_method_suggests_the_closest():
 
 
 def test_unknown_parameter_suggests_the_closest():
-    with pytest.raises(ParameterError, match=r"random_search: unknown parameter 'bach'; did you mean 'batch'\? Valid parameters: batch, max_iter"):
+    with pytest.raises(ParameterError, match=r"random_search: unknown parameter 'bach'; did you mean 'batch'\? "
+                                             r"Valid parameters: batch, max_iter"):
         optframe.minimize(sphere, [(0, 1)], method="random_search(bach=3)")
 
 

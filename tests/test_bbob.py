@@ -64,7 +64,8 @@ def test_names_aliases_bounds_and_groups():
     assert np.all(p.lower == -5) and np.all(p.upper == 5)
     assert optframe.make_problem("bbob:function(id=15, n=10, instance=3)").f_star == p.f_star
     assert len(NAMES) == 24 and sorted(i for g in GROUPS.values() for i in g) == list(range(1, 25))
-    assert p.describe()["group"] == "multimodal" and optframe.make_problem("bbob:f21").describe()["group"] == "weakly-structured"
+    assert p.describe()["group"] == "multimodal"
+    assert optframe.make_problem("bbob:f21").describe()["group"] == "weakly-structured"
     assert pickle.loads(pickle.dumps(p)).evaluate(np.ones(10)) == p.evaluate(np.ones(10))
 
 

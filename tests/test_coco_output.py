@@ -34,8 +34,12 @@ spec = "cma:bipop"
 label = "em>bfgs"
 spec = "em(m=10, max_iter=30)>bfgs"
 [[problems]]
-suite = { name = "bbob", functions = [1, 15], dimensions = [{ n = 2, max_evals = 300 }, { n = 3, max_evals = 450 }], instances = "1-2" }
 stopping = { max_evals = "{max_evals}" }
+[problems.suite]
+name = "bbob"
+functions = [1, 15]
+dimensions = [{ n = 2, max_evals = 300 }, { n = 3, max_evals = 450 }]
+instances = "1-2"
 """
 
 

@@ -4,13 +4,14 @@ values, m = 2, one dimension, corners, nearly coincident points)."""
 
 from __future__ import annotations
 
-import em_reference as ref
 import numpy as np
 import pytest
 
 import optframe
 from optframe.algorithms import _em_kernels as K
 from optframe.algorithms.em import iterate
+
+import em_reference as ref
 
 RTOL = 1e-12
 

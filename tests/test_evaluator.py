@@ -135,7 +135,8 @@ def test_user_exception_is_wrapped_with_the_failing_point():
         return 0.0
 
     ev = Evaluator(optframe.FunctionProblem(boom, [(-1, 1)] * 2, name="boomer"))
-    with pytest.raises(ObjectiveError, match=r"boomer: user function raised ZeroDivisionError: bad luck at x = \[0.5, 0.25\]") as info:
+    with pytest.raises(ObjectiveError,
+                       match=r"boomer: user function raised ZeroDivisionError: bad luck at x = \[0.5, 0.25\]") as info:
         ev(np.array([0.5, 0.25]))
     np.testing.assert_array_equal(info.value.x, [0.5, 0.25])
     assert isinstance(info.value.__cause__, ZeroDivisionError)
@@ -147,7 +148,8 @@ def test_exception_in_a_vectorised_problem_names_the_batch():
             raise RuntimeError("kaput")
 
     ev = Evaluator(Broken(-1, 1, n=2, name="broken"))
-    with pytest.raises(ObjectiveError, match=r"broken: objective raised RuntimeError: kaput at x = \[0, 0\] \(in a batch of 3\)"):
+    with pytest.raises(ObjectiveError,
+                       match=r"broken: objective raised RuntimeError: kaput at x = \[0, 0\] \(in a batch of 3\)"):
         ev.batch(np.zeros((3, 2)))
 
 

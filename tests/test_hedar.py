@@ -335,6 +335,6 @@ def test_project_facts_match_shared_research_file():
             assert ours[key] == theirs[key], (hid, key)
         assert ours["title"] == theirs["name"]
         assert len(ours["optima"]) == len(theirs["optima"])
-        for mine, ref in zip(ours["optima"], theirs["optima"]):
+        for mine, ref in zip(ours["optima"], theirs["optima"], strict=True):
             for key in ("n", "f_star", "x_star", "f_star_hedar_page"):
                 assert mine[key] == ref[key], (hid, mine["n"], key)

@@ -31,7 +31,7 @@ def trans(axis: str, d: float) -> np.ndarray:
 def fk_by_hand(arm: Arm, q: np.ndarray) -> np.ndarray:
     """Compose the elementary DH matrices one by one (no shared code with Arm)."""
     T = np.array(arm.base)
-    for j, qi in zip(arm.joints, q):
+    for j, qi in zip(arm.joints, q, strict=True):
         theta = j.theta + (qi if j.revolute else 0.0)
         d = j.d + (0.0 if j.revolute else qi)
         if arm.convention == "standard":
@@ -225,7 +225,7 @@ def test_general_chain_with_offsets_and_prismatic_axes_against_composition():
                         offset=rng.normal(size=n), lower=-np.ones(n), upper=np.ones(n))
     arm = Arm.from_chain(chain)
     Q = configurations(arm, 20)
-    for q, T in zip(Q, arm.fk(Q)):
+    for q, T in zip(Q, arm.fk(Q), strict=True):
         E = np.eye(4)
         for i in range(n):
             M = np.eye(4)

@@ -7,13 +7,12 @@ import math
 
 import numpy as np
 import pytest
+from test_ik_objective import fd_gradient
 
 import optframe
 from optframe.problems.ik import IKProblem, get_robot, make_target, robot_names, solve_ik
 from optframe.problems.ik.batch_lm import BatchLM
 from optframe.problems.ik.cli import main as ik_main
-
-from test_ik_objective import fd_gradient
 
 
 def reachable(name: str, seed: int) -> tuple[object, np.ndarray, np.ndarray]:

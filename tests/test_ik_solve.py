@@ -12,9 +12,16 @@ import pytest
 
 from optframe.problems.ik import IKProblem, IKSolver, get_robot, make_target, solve_ik
 from optframe.problems.ik.arm import wrap_angle
-from optframe.problems.ik.cli import main as ik_main, register
-from optframe.problems.ik.paper import (PUMA_JOINTS_DEG, PUMA_POSITION, PUMA_ROTATION, TABLE_5_DEG, THREE_R_POSITION,
-                                        THREE_R_ROTATION)
+from optframe.problems.ik.cli import main as ik_main
+from optframe.problems.ik.cli import register
+from optframe.problems.ik.paper import (
+    PUMA_JOINTS_DEG,
+    PUMA_POSITION,
+    PUMA_ROTATION,
+    TABLE_5_DEG,
+    THREE_R_POSITION,
+    THREE_R_ROTATION,
+)
 from optframe.problems.ik.solve import same_solution, within_arm_limits
 
 

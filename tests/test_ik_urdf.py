@@ -127,7 +127,8 @@ def test_catalog_urdf_reproduces_the_dh_path(name):
 
 
 def test_catalog_urdf_keeps_base_tool_and_offsets():
-    dh = get_robot("stanford").replace(base=make_target(position=[0.1, 0.2, 0.3], quaternion=np.array([0.9, 0.1, 0.3, 0.2]) / math.sqrt(0.95)).T,
+    base = make_target(position=[0.1, 0.2, 0.3], quaternion=np.array([0.9, 0.1, 0.3, 0.2]) / math.sqrt(0.95)).T
+    dh = get_robot("stanford").replace(base=base,
                                        tool=make_target(position=[0, 0, 0.1], quaternion=[0.8, 0.0, 0.6, 0.0]).T)
     arm = Arm.from_urdf(dh.to_urdf(), base_link="world", tip_link="tool")
     Q = configurations(dh, 50)
@@ -164,7 +165,7 @@ def test_fixture_fk_matches_the_file_composed_by_hand():
     arm, text = fixture_arm(), FIXTURE.read_text()
     Q = configurations(arm, 100)
     T = arm.fk(Q)
-    for q, t in zip(Q, T):
+    for q, t in zip(Q, T, strict=True):
         np.testing.assert_allclose(t, compose_by_hand(text, "world", "tcp", q), rtol=0, atol=1e-12)
     mid = Arm.from_urdf(FIXTURE, base_link="l1", tip_link="l4")  # a sub-chain
     np.testing.assert_allclose(mid.fk(Q[0, 1:4]), compose_by_hand(text, "l1", "l4", Q[0, 1:4]), atol=1e-12)
@@ -202,7 +203,7 @@ def pinocchio_fk(text: str, tip: str, names: tuple[str, ...], Q: np.ndarray) -> 
     out = []
     for q in Q:
         x = pin.neutral(model)
-        for name, v in zip(names, q):
+        for name, v in zip(names, q, strict=True):
             joint = model.joints[model.getJointId(name)]
             if joint.nq == 2:  # continuous joints: (cos, sin)
                 x[joint.idx_q:joint.idx_q + 2] = math.cos(v), math.sin(v)
@@ -271,13 +272,15 @@ BAD = {
     "tip above base": (CHAIN, {"base_link": "b", "tip_link": "a"}, "tip link 'a' is not below base link 'b'"),
     "closed chain": (CHAIN + _joint("j3", "revolute", "a", "c"), {"tip_link": "c"},
                      "closed chain: link 'c' is the child of joints 'j2' and 'j3'"),
-    "no limit": (_joint("j1", "revolute", "a", "b").replace('<limit lower="-1" upper="1" effort="1" velocity="1"/>', ""),
+    "no limit": (_joint("j1", "revolute", "a", "b").replace('<limit lower="-1" upper="1" effort="1" velocity="1"/>',
+                                                            ""),
                  {"base_link": "a", "tip_link": "b"}, "joint 'j1' (revolute) has no <limit>"),
-    "empty range": (_joint("j1", "prismatic", "a", "b").replace('lower="-1" upper="1"', ""), {"base_link": "a", "tip_link": "b"},
-                    "joint 'j1' (prismatic) has the empty range [0, 0]"),
-    "zero axis": (_joint("j1", "revolute", "a", "b").replace('xyz="0 0 1"', 'xyz="0 0 0"'), {"base_link": "a", "tip_link": "b"},
-                  "joint 'j1' has the axis [0.0, 0.0, 0.0]"),
-    "only fixed": (_joint("j1", "fixed", "a", "b"), {"base_link": "a", "tip_link": "b"}, "no moving joint between base link 'a'"),
+    "empty range": (_joint("j1", "prismatic", "a", "b").replace('lower="-1" upper="1"', ""),
+                    {"base_link": "a", "tip_link": "b"}, "joint 'j1' (prismatic) has the empty range [0, 0]"),
+    "zero axis": (_joint("j1", "revolute", "a", "b").replace('xyz="0 0 1"', 'xyz="0 0 0"'),
+                  {"base_link": "a", "tip_link": "b"}, "joint 'j1' has the axis [0.0, 0.0, 0.0]"),
+    "only fixed": (_joint("j1", "fixed", "a", "b"), {"base_link": "a", "tip_link": "b"},
+                   "no moving joint between base link 'a'"),
     "two leaves": (_joint("j1", "revolute", "a", "b") + _joint("j2", "revolute", "a", "c"), {},
                    "give tip_link: the links below 'a' end in 2 leaves ['b', 'c']"),
     "two roots": (_joint("j1", "revolute", "a", "b"), {}, "give base_link: the links ['a', 'c'] have no parent joint"),

@@ -30,7 +30,8 @@ def test_vectorised_callable_and_scipy_bounds():
         calls.append(X.shape)
         return ((X - 0.25) ** 2).sum(axis=1)
 
-    res = optframe.minimize(batch, Bounds([-1, -1], [1, 1]), vectorized=True, method=RS, seed=0, max_evals=500, batch=50)
+    res = optframe.minimize(batch, Bounds([-1, -1], [1, 1]), vectorized=True, method=RS, seed=0, max_evals=500,
+                            batch=50)
     assert all(shape[0] == 50 for shape in calls) and res.nfev == 500
 
 
@@ -116,8 +117,9 @@ def test_multistart_stage_refines_the_top_points():
 
     optframe.register_algorithm("test_population", Fixed)
     try:
-        res = optframe.minimize(sphere, [(-1, 1)] * 2, method="test_population>random_search(max_iter=1, batch=5, top=2)",
-                                seed=0, max_evals=100)
+        res = optframe.minimize(sphere, [(-1, 1)] * 2,
+                                method="test_population>random_search(max_iter=1, batch=5, top=2)", seed=0,
+                                max_evals=100)
     finally:
         optframe.registry.algorithms.remove("test_population")
     refine = res.stages[1]

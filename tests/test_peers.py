@@ -18,12 +18,12 @@ import pytest
 
 import optframe
 from optframe import Stopping
+from optframe.algorithms.peers import nlopt_plugins, scipy_plugins
 from optframe.errors import BudgetExhausted, ObjectiveError, ParameterError
 from optframe.evaluator import Evaluator
 from optframe.problem import SUCCESS_ATOL
 from optframe.registry import algorithms
 from optframe.result import STOP_REASONS
-from optframe.algorithms.peers import nlopt_plugins, scipy_plugins
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")  # scipy's BFGS/DE notices
 

@@ -21,8 +21,9 @@ from pathlib import Path
 
 import pytest
 
-import _study_problems as sp
 from optframe.studies import StudyError, load_study, run_study
+
+import _study_problems as sp
 
 psutil = pytest.importorskip("psutil")  # comes with dask[distributed] (the [all] extra)
 

@@ -7,10 +7,11 @@ import textwrap
 import numpy as np
 import pytest
 
-import _study_problems as sp
 from optframe.seeding import seed_sequence
 from optframe.studies import StudyError, expand, load_study, parse_study, run_study
 from optframe.studies.runner import execute_run
+
+import _study_problems as sp
 
 
 @pytest.fixture(autouse=True)
@@ -78,7 +79,7 @@ def test_run_keys_and_seeds_are_stable(tmp_path):
     first = -1 + 2 * rng.random((20, 2))
     values = ((first - 0.3) ** 2).sum(axis=1)
     assert rec["trace_f"][0] == values[0]  # the trace starts at the first evaluation
-    in_first_batch = [f for n, f in zip(rec["trace_nfev"], rec["trace_f"]) if n <= 20]
+    in_first_batch = [f for n, f in zip(rec["trace_nfev"], rec["trace_f"], strict=True) if n <= 20]
     assert in_first_batch[-1] == values.min()
     again = execute_run(task)
     assert (again["x"], again["fun"], again["trace_f"]) == (rec["x"], rec["fun"], rec["trace_f"])
@@ -253,7 +254,8 @@ spec = "studytest:nostar"
 
 
 def test_nothing_runs_when_the_study_is_invalid(tmp_path):
-    path = write(tmp_path, sp.study_text().replace('spec = "random_search(batch=20)"', 'spec = "random_search(batch=-2)"'))
+    text = sp.study_text().replace('spec = "random_search(batch=20)"', 'spec = "random_search(batch=-2)"')
+    path = write(tmp_path, text)
     store = tmp_path / "store.sqlite"
     with pytest.raises(StudyError):
         run_study(path, executor="serial", store=store)

@@ -9,9 +9,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import _study_problems as sp
 from optframe.studies import Store, StoreError, load_runs, parse_study, report
 from optframe.studies.reports import ReportError, ert
+
+import _study_problems as sp
 
 
 @pytest.fixture(autouse=True)

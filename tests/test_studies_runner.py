@@ -13,9 +13,10 @@ import time
 
 import pytest
 
-import _study_problems as sp
 from optframe.studies import StudyChangedError, load_study, report, run_study
 from optframe.studies.cli import register
+
+import _study_problems as sp
 
 
 @pytest.fixture(autouse=True)
@@ -228,8 +229,8 @@ def test_cli_run_report_list_check(tmp_path, capsys):
 def test_cli_errors_are_one_line(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text(sp.study_text().replace("repetitions = 2", "repetitons = 2"))
-    proc = subprocess.run([sys.executable, "-m", "optframe.studies", "run", str(bad), "--store", str(tmp_path / "x.sqlite")],
-                          capture_output=True, text=True)
+    proc = subprocess.run([sys.executable, "-m", "optframe.studies", "run", str(bad),
+                           "--store", str(tmp_path / "x.sqlite")], capture_output=True, text=True)
     assert proc.returncode == 2
     assert proc.stderr.startswith(f"optframe: error: {bad}: repetitons: unknown key 'repetitons'")
     assert not (tmp_path / "x.sqlite").exists()

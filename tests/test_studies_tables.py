@@ -10,13 +10,21 @@ from collections import deque
 import numpy as np
 import pytest
 
-import _study_problems as sp
 from optframe.studies import StudyError, Suite, expand, load_study, parse_study, run_study
 from optframe.studies.cli import main
 from optframe.studies.reports import report
 from optframe.studies.runner import Chunker
-from optframe.studies.tables import (TableSpecError, aggregate, build_table, parse_column, parse_condition,
-                                     parse_field, parse_report)
+from optframe.studies.tables import (
+    TableSpecError,
+    aggregate,
+    build_table,
+    parse_column,
+    parse_condition,
+    parse_field,
+    parse_report,
+)
+
+import _study_problems as sp
 
 
 @pytest.fixture(autouse=True)

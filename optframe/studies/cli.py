@@ -118,7 +118,8 @@ def _tolerance(text: str) -> float:
 def _stop_on_sigterm() -> Iterator[None]:
     """SIGTERM (``timeout``, a batch scheduler, ``kill``) stops the run like Ctrl-C: the runner
     terminates its workers, keeps every stored run and exits with 130. A second SIGTERM during
-    that cleanup ends the process at once (workers still die with it)."""
+    that cleanup ends the process at once (workers still die with it).
+    """
     import signal
 
     def stop(signum: int, frame: Any) -> None:

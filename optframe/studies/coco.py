@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Iterable
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -42,7 +42,7 @@ _HEADER = ("% f evaluations | g evaluations | best noise-free fitness - Fopt ({f
            "measured fitness | best measured fitness or single-digit g-values")
 
 
-@lru_cache(maxsize=None)
+@cache
 def bbob_triple(problem_spec: str) -> tuple[int, int, int] | None:
     """``(function, n, instance)`` of a run's problem when it is a BBOB problem, else None."""
     from ..registry import make_problem
@@ -89,7 +89,8 @@ def write_coco(runs: pd.DataFrame, traces: pd.DataFrame, folder: str | Path) -> 
 def write_coco_from(source: str | Path, folder: str | Path, *, study: str | None = None,
                     store: str | Path | None = None) -> dict[str, Path]:
     """:func:`write_coco` for the runs in a store or a study file's store (as ``study report`` takes
-    them), and :func:`bbob_tables` in ``folder/bbob_tables.md``."""
+    them), and :func:`bbob_tables` in ``folder/bbob_tables.md``.
+    """
     from .reports import load_runs, load_traces, resolve
     from .store import Store
 
@@ -132,10 +133,11 @@ def bbob_tables(runs: pd.DataFrame, traces: pd.DataFrame, target: float = PRECIS
            f"{len(ok)} runs ({', '.join(algos)}).", "",
            "**Solved** (fraction of the group's runs that reached the target):", "",
            "| group | n | " + " | ".join(algos) + " |", "|---|---:|" + "---:|" * len(algos)]
-    for (group, dim), g in sorted(ok.groupby(["group", "dim"]), key=lambda kv: (_GROUP_ORDER.index(kv[0][0]), kv[0][1])):
+    by_group = sorted(ok.groupby(["group", "dim"]), key=lambda kv: (_GROUP_ORDER.index(kv[0][0]), kv[0][1]))
+    for (group, dim), g in by_group:
         cells = [f"{g[g['algorithm'] == a]['hit'].notna().mean():.2f}" for a in algos]
         out.append(f"| {group} | {dim} | " + " | ".join(cells) + " |")
-    out += ["", f"**ERT** (evaluations; in brackets the runs that reached the target / all runs; best in bold):", "",
+    out += ["", "**ERT** (evaluations; in brackets the runs that reached the target / all runs; best in bold):", "",
             "| f | n | " + " | ".join(algos) + " |", "|---|---:|" + "---:|" * len(algos)]
     for (function, dim), g in ok.groupby(["function", "dim"], sort=True):
         values = {a: ert(g[g["algorithm"] == a]["hit"].to_numpy(float), g[g["algorithm"] == a]["nfev"].to_numpy(float))
@@ -211,7 +213,8 @@ def _run_lines(trace: pd.DataFrame | None, nfev: int, f_star: float, dim: int) -
 def target_rows(gaps: np.ndarray) -> list[int]:
     """The improvements COCO's ``.dat`` logs: the first one, then each that first reaches a new
     target level ``10^(k/5)`` of ``f - f_opt`` (the levels cocopp's targets are made of), and the
-    last (the run's best). Counts and values are the trace's, unchanged."""
+    last (the run's best). Counts and values are the trace's, unchanged.
+    """
     with np.errstate(divide="ignore"):
         level = np.floor(5 * np.log10(np.maximum(gaps, 0.0)))  # -inf once f_opt itself is reached
     keep, lowest = [0], level[0]
@@ -226,11 +229,12 @@ def target_rows(gaps: np.ndarray) -> list[int]:
 
 def budget_rows(evals: np.ndarray, nfev: int, dim: int) -> list[tuple[int, int]]:
     """COCO's ``.tdat`` checkpoints ``(evaluations, trace row)``: the best value after evaluation
-    1, 2, ..., dim and then ``dim * 10^(i/20)``, up to the run's ``nfev``."""
+    1, 2, ..., dim and then ``dim * 10^(i/20)``, up to the run's ``nfev``.
+    """
     steps = np.unique(np.r_[np.arange(1, dim + 1), np.round(dim * 10 ** (np.arange(1, 200) / 20))].astype(int))
     steps = steps[steps <= nfev]
     rows = np.searchsorted(evals, steps, side="right") - 1  # the last improvement at or before each
-    return [(int(e), int(r)) for e, r in zip(steps, rows) if r >= 0]
+    return [(int(e), int(r)) for e, r in zip(steps, rows, strict=True) if r >= 0]
 
 
 def _line(evals: int, f: float, f_star: float) -> str:
@@ -240,7 +244,8 @@ def _line(evals: int, f: float, f_star: float) -> str:
 
 def logged_evaluations(folder: str | Path) -> dict[tuple[int, int, int], list[int]]:
     """Read back the final evaluation count of every run in an algorithm folder's .info files:
-    ``(function, dim, instance) -> [evaluations, ...]`` (for checks and tests)."""
+    ``(function, dim, instance) -> [evaluations, ...]`` (for checks and tests).
+    """
     out: dict[tuple[int, int, int], list[int]] = {}
     for info in sorted(Path(folder).glob("bbobexp_f*.info")):
         head: dict[str, str] = {}
@@ -271,5 +276,5 @@ def dat_final_counts(path: str | Path) -> list[int]:
     return counts
 
 
-__all__ = ["PRECISION", "bbob_tables", "bbob_triple", "dat_final_counts", "folder_name", "logged_evaluations", "write_coco",
-           "write_coco_from"]
+__all__ = ["PRECISION", "bbob_tables", "bbob_triple", "dat_final_counts", "folder_name", "logged_evaluations",
+           "write_coco", "write_coco_from"]

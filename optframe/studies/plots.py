@@ -30,7 +30,8 @@ from __future__ import annotations
 import math
 import re
 import zlib
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -77,10 +78,10 @@ def write_plots(runs: pd.DataFrame, traces: pd.DataFrame, targets: dict[str, tup
         if r.empty:
             continue
         safe = re.sub(r"[^\w.\-]+", "_", study)
-        for name, draw in (("convergence", lambda p: plot_convergence(r, tr, p)),
-                           ("ecdf", lambda p: plot_ecdf(r, tr, t, p)),
-                           ("precision_time", lambda p: plot_precision_time(r, p)),
-                           ("step_sizes", lambda p: plot_step_sizes(r, tr, p))):
+        draws: tuple[tuple[str, Callable[[Path], bool]], ...] = (
+            ("convergence", partial(plot_convergence, r, tr)), ("ecdf", partial(plot_ecdf, r, tr, t)),
+            ("precision_time", partial(plot_precision_time, r)), ("step_sizes", partial(plot_step_sizes, r, tr)))
+        for name, draw in draws:
             if name == "convergence" and r["problem"].nunique() > _MAX_PANELS:
                 continue  # a suite's hundreds of problems: the ECDFs summarise them instead
             path = folder / f"{safe}_{name}.png"
@@ -93,7 +94,8 @@ def write_plots(runs: pd.DataFrame, traces: pd.DataFrame, targets: dict[str, tup
 # ---------------------------------------------------------------------- curves
 def _curves(runs: pd.DataFrame, traces: pd.DataFrame, grid: np.ndarray, ref: float) -> np.ndarray:
     """Best-so-far ``f - ref`` at each grid budget, one row per run (NaN before its first evaluation)."""
-    traces = traces[traces["problem"].isin(runs["problem"].unique()) & traces["algorithm"].isin(runs["algorithm"].unique())]
+    traces = traces[traces["problem"].isin(runs["problem"].unique())
+                    & traces["algorithm"].isin(runs["algorithm"].unique())]
     by_run = {k: g for k, g in traces.groupby(KEY, sort=False)}
     out = np.full((len(runs), grid.size), np.nan)
     for i, row in enumerate(runs[KEY].itertuples(index=False, name=None)):
@@ -123,7 +125,8 @@ def _grid(runs: pd.DataFrame, points: int = 160, log: bool = True, start: float 
 
 def _band(curves: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Median and quartiles over runs; a run that has not evaluated yet counts as +inf, so a
-    quantile shows only once enough runs have started (no interpolation across runs)."""
+    quantile shows only once enough runs have started (no interpolation across runs).
+    """
     filled = np.where(np.isnan(curves), np.inf, curves)
     out = [np.percentile(filled, q, axis=0, method="inverted_cdf") for q in (50, 25, 75)]
     return tuple(np.where(np.isinf(v), np.nan, v) for v in out)  # type: ignore[return-value]
@@ -137,7 +140,7 @@ def plot_convergence(runs: pd.DataFrame, traces: pd.DataFrame, path: Path) -> bo
     problems = list(dict.fromkeys(runs["problem"]))
     styles = {a: _style(i) for i, a in enumerate(dict.fromkeys(runs["algorithm"]))}  # one look in every panel
     fig, axes = _figure(len(problems))
-    for ax, prob in zip(axes, problems):
+    for ax, prob in zip(axes, problems, strict=True):
         sub = runs[runs["problem"] == prob]
         grid, ref = _grid(sub), _reference(sub)
         for algo, g in sub.groupby("algorithm", sort=False):
@@ -191,7 +194,8 @@ def plot_ecdf_groups(runs: pd.DataFrame, traces: pd.DataFrame, targets: Sequence
                      stem: str) -> list[Path]:
     """COCO's ECDF views of a suite study: one figure per dimension (``<stem>_ecdf_<n>d.png``),
     one panel for all functions and one per function group (the runs' ``group`` tag, which a
-    ``suite`` problem entry sets: COCO's five BBOB groups). Nothing when no run has a group."""
+    ``suite`` problem entry sets: COCO's five BBOB groups). Nothing when no run has a group.
+    """
     groups = runs["tags"].map(lambda t: (t or {}).get("group"))
     known = runs.assign(group=groups)[groups.notna() & runs["f_star"].notna()]
     if known.empty:
@@ -203,7 +207,7 @@ def plot_ecdf_groups(runs: pd.DataFrame, traces: pd.DataFrame, targets: Sequence
         fig, axes = _figure(len(order) + 1, 4.4, 3.4)
         label = f"{ng['problem'].nunique()} problems x {len(targets)} targets"
         _draw_ecdf(axes[0], ng, traces, targets, f"n = {n}: all functions ({label})", styles)
-        for ax, group in zip(axes[1:], order):
+        for ax, group in zip(axes[1:], order, strict=True):
             sub = ng[ng["group"] == group]
             _draw_ecdf(ax, sub, traces, targets, f"n = {n}: {group} ({sub['problem'].nunique()} problems)", styles)
         axes[0].legend(fontsize="x-small", loc="upper left")
@@ -244,7 +248,8 @@ def simulated_runtimes(hits: np.ndarray, totals: np.ndarray, rng: np.random.Gene
 def _ecdf_points(g: pd.DataFrame, hits: pd.DataFrame, targets: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
     """Simulated-restart runtimes (evaluations / n; inf when no run reached the target) with
     weights that make each (problem, target) pair count once. Seeded per algorithm, so a plot
-    is the same on every run of the report."""
+    is the same on every run of the report.
+    """
     xs, ws = [], []
     n_pairs = g["problem"].nunique() * len(targets)
     rng = np.random.default_rng(zlib.crc32(str(g["algorithm"].iloc[0]).encode()))
@@ -307,7 +312,8 @@ def last_stage_steps(runs: pd.DataFrame, traces: pd.DataFrame) -> tuple[pd.DataF
     evaluation per step after its start point (MDFP): a trace point at evaluation ``nfev`` is
     step ``nfev - e - 1``, where ``e`` counts the evaluations of the earlier stages (negative
     steps: what those stages found before the last one started). A run's ``nfev`` becomes the
-    last stage's step count."""
+    last stage's step count.
+    """
     def before_last(stages: Any) -> int:
         return int(sum(s.get("nfev", 0) for s in stages[:-1])) if isinstance(stages, list) and stages else 0
 
@@ -326,7 +332,7 @@ def plot_step_sizes(runs: pd.DataFrame, traces: pd.DataFrame, path: Path) -> boo
     r, traces = last_stage_steps(r, traces)
     problems = list(dict.fromkeys(r["problem"]))
     fig, axes = _figure(len(problems))
-    for ax, prob in zip(axes, problems):
+    for ax, prob in zip(axes, problems, strict=True):
         sub = r[r["problem"] == prob]
         grid, ref = _grid(sub, log=False, start=0.0), _reference(sub)
         shared = sub.groupby("step")["algorithm"].nunique().max() > 1

@@ -82,7 +82,8 @@ def _load_file(path: str) -> ModuleType:
 
 def forget_plugins() -> None:
     """Forget the plugins imported so far, so that loading one again imports it afresh (for tests
-    that remove what a plugin registered)."""
+    that remove what a plugin registered).
+    """
     for ref in list(_loaded):
         module = _loaded.pop(ref)
         if is_path(ref):

@@ -95,7 +95,8 @@ def first_hits(runs: pd.DataFrame, traces: pd.DataFrame, targets: Sequence[float
 
 def ert(evals_to_hit: np.ndarray, nfev: np.ndarray) -> float:
     """COCO's ERT: each run's evaluations until its first hit (NaN: no hit, then all of its
-    evaluations count), summed over runs, divided by the number of hits."""
+    evaluations count), summed over runs, divided by the number of hits.
+    """
     hit = ~np.isnan(evals_to_hit)
     if not hit.any():
         return math.inf
@@ -108,7 +109,7 @@ def summary_table(runs: pd.DataFrame, traces: pd.DataFrame, targets: Sequence[fl
     hits = first_hits(runs, traces, targets)
     rows = []
     for key, group in runs.groupby(GROUP, sort=False):
-        rows.append({**dict(zip(GROUP, key)), **_row(group, hits, targets)})
+        rows.append({**dict(zip(GROUP, key, strict=True)), **_row(group, hits, targets)})
     table = pd.DataFrame(rows, columns=[*GROUP, *_columns(targets)])
     if order:
         table = _ordered(table, order)
@@ -150,8 +151,8 @@ def _ordered(table: pd.DataFrame, order: dict[str, tuple[list[str], list[str]]])
         return table
     rank = {(study, kind, label): i for study, (algos, probs) in order.items()
             for kind, labels in (("a", algos), ("p", probs)) for i, label in enumerate(labels)}
-    p = [rank.get((s, "p", x), len(rank)) for s, x in zip(table["study"], table["problem"])]
-    a = [rank.get((s, "a", x), len(rank)) for s, x in zip(table["study"], table["algorithm"])]
+    p = [rank.get((s, "p", x), len(rank)) for s, x in zip(table["study"], table["problem"], strict=True)]
+    a = [rank.get((s, "a", x), len(rank)) for s, x in zip(table["study"], table["algorithm"], strict=True)]
     table = table.assign(_p=p, _a=a).sort_values(["study", "_p", "_a"], kind="stable")
     return table.drop(columns=["_p", "_a"]).reset_index(drop=True)
 
@@ -338,7 +339,8 @@ def _toml(path: Path) -> dict[str, Any] | None:
 
 def file_report_sections(source: str | Path, _seen: tuple[Path, ...] = ()) -> dict[str, Any]:
     """``{study name: its [report] section}`` read from a study or suite file (empty for a store):
-    a report edited after the runs needs no new run (the section is not part of the study's hash)."""
+    a report edited after the runs needs no new run (the section is not part of the study's hash).
+    """
     path = Path(source)
     data = _toml(path) if path.suffix == ".toml" else None
     if data is None or path.resolve() in _seen:
@@ -372,7 +374,8 @@ def suite_studies(source: str | Path) -> list[str] | None:
     return list(file_report_sections(path))
 
 
-def resolve(store_or_file: str | Path, study: str | None = None, store: str | Path | None = None) -> tuple[Path, str | None]:
+def resolve(store_or_file: str | Path, study: str | None = None,
+            store: str | Path | None = None) -> tuple[Path, str | None]:
     """A store path and study name from a store or a study file (whose default store is used)."""
     path = Path(store_or_file)
     if path.suffix == ".toml":

@@ -130,7 +130,8 @@ def iter_tasks(study: Study) -> Iterator[RunTask]:
 
 class TaskQueue:
     """The runs still to hand out: a lazy iterator with a small look-ahead, used like a deque
-    (``popleft``, ``[0]``, ``extendleft``, truth, and ``len`` from a count known up front)."""
+    (``popleft``, ``[0]``, ``extendleft``, truth, and ``len`` from a count known up front).
+    """
 
     def __init__(self, tasks: Iterable[RunTask], size: int | None = None):
         if size is None:
@@ -185,7 +186,8 @@ _problems: dict[str, tuple[Any, Any]] = {}
 
 def _problem(spec: str) -> Any:
     """Problems are stateless, so a worker builds each one once (IK problems are not free to build);
-    the cached one is used only while its name still maps to the same registered factory."""
+    the cached one is used only while its name still maps to the same registered factory.
+    """
     from ..registry import make_problem, problems
     from ..spec import parse_stage
 
@@ -255,7 +257,8 @@ def _fill(rec: dict[str, Any], result: Any) -> None:
     )
     stages = result.stages or [result]
     rec["stages"] = [{"spec": s.method, "fun": float(s.fun), "nfev": int(s.nfev), "njev": int(s.njev),
-                      "nit": int(s.nit), "time": float(s.time), "stop_reason": s.stop_reason, "success": _flag(s.success)}
+                      "nit": int(s.nit), "time": float(s.time), "stop_reason": s.stop_reason,
+                      "success": _flag(s.success)}
                      for s in stages]
     trace = np.asarray(result.trace, dtype=float).reshape(-1, 2)
     rec["trace_nfev"] = trace[:, 0].astype(np.int64).tolist()
@@ -302,7 +305,8 @@ class Chunker:
     per message until two of that pair have finished, then as many consecutive runs as take
     about ``_CHUNK_SECONDS`` by those estimates (so runs of a second or more go one by one, and
     a cheap pair's estimate never bundles the runs of a slow one that follows it in the queue).
-    Chunking changes no result: every run is rebuilt from its own task."""
+    Chunking changes no result: every run is rebuilt from its own task.
+    """
 
     _KNOWN = 2  # runs of a pair seen before its mean time is trusted
 
@@ -357,7 +361,8 @@ _WATCH_SECONDS = 0.2  # how often a worker looks for its runner
 
 def process_identity(pid: int) -> str | None:
     """The start time of process ``pid`` (from /proc), which tells it from a later process that
-    reuses the number; None where /proc is not available."""
+    reuses the number; None where /proc is not available.
+    """
     fields = _proc_stat(pid)
     return None if fields is None else fields[19].decode()
 
@@ -389,7 +394,8 @@ def die_with(pid: int, identity: str | None) -> None:
 
     A forkserver worker's parent is the forkserver, which itself ends when the runner does; the
     parent-death signal (Linux ``prctl(PR_SET_PDEATHSIG)``) kills the worker then. The watchdog
-    thread covers every other case (spawned workers, other systems, a forkserver kept alive)."""
+    thread covers every other case (spawned workers, other systems, a forkserver kept alive).
+    """
     if sys.platform.startswith("linux"):
         try:
             import ctypes
@@ -415,7 +421,8 @@ def _terminate(executor: ProcessPoolExecutor) -> None:
             proc.terminate()
 
 
-def run_processes(tasks: Iterable[RunTask], workers: int, plugins: Sequence[str] = (), **_: Any) -> Iterator[dict[str, Any]]:
+def run_processes(tasks: Iterable[RunTask], workers: int, plugins: Sequence[str] = (),
+                  **_: Any) -> Iterator[dict[str, Any]]:
     """Local worker processes; a run that kills its worker is re-run alone and recorded as an error."""
     ctx = _mp_context()
     started = ctx.Event()  # set by the first worker that starts: tells a crash from a failed start
@@ -447,7 +454,8 @@ def run_processes(tasks: Iterable[RunTask], workers: int, plugins: Sequence[str]
 @contextlib.contextmanager
 def _pool_closed(executor: ProcessPoolExecutor) -> Iterator[None]:
     """Shut the pool down when done; when the runner is stopping (an interrupt, SIGTERM, a full
-    disk, the consumer gone), terminate its workers first instead of waiting for their runs."""
+    disk, the consumer gone), terminate its workers first instead of waiting for their runs.
+    """
     try:
         yield
     except BaseException:
@@ -505,7 +513,8 @@ def run_dask(tasks: Iterable[RunTask], workers: int, plugins: Sequence[str] = ()
     Each chunk runs in a child process of its Dask worker (:func:`execute_chunk_isolated`); the
     local cluster's workers are started non-daemonic so that they may have one. A remote
     cluster whose workers are daemonic runs chunks in the worker itself: a run that kills its
-    worker is then found by Dask's retries and a re-run alone."""
+    worker is then found by Dask's retries and a re-run alone.
+    """
     import dask
 
     # read by the nanny at every worker (re)start, so it holds for the whole run
@@ -560,7 +569,8 @@ _child: dict[str, ProcessPoolExecutor] = {}
 def execute_chunk_isolated(tasks: Sequence[RunTask]) -> list[dict[str, Any]]:
     """Run a chunk in a child process of this (Dask worker) process; a run that kills the child
     is found by re-running the chunk's runs one at a time, and recorded as ``WorkerCrashed``.
-    In a daemonic worker, which may not have children, the chunk runs here instead."""
+    In a daemonic worker, which may not have children, the chunk runs here instead.
+    """
     try:
         return _child_pool(tasks).submit(execute_chunk, tasks).result()
     except _NoChildren:

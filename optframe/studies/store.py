@@ -131,7 +131,8 @@ class Store:
     def _connect_read_only(self) -> sqlite3.Connection:
         """Read-only: ``mode=ro`` (which needs the WAL's shared-memory file, made if missing),
         else ``immutable=1`` where even that cannot be made (a read-only folder or medium, where
-        no runner can be writing)."""
+        no runner can be writing).
+        """
         uri = self.path.resolve().as_uri()
         try:
             db = sqlite3.connect(f"{uri}?mode=ro", uri=True, isolation_level=None, timeout=30.0)
@@ -157,7 +158,8 @@ class Store:
     def _check_version(self) -> None:
         version = self.db.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()[0]
         if int(version) != SCHEMA_VERSION:
-            raise StoreError(f"{self.path} has store schema version {version}; this optframe reads version {SCHEMA_VERSION}")
+            raise StoreError(f"{self.path} has store schema version {version}; "
+                             f"this optframe reads version {SCHEMA_VERSION}")
 
     def close(self) -> None:
         self.db.close()
@@ -170,7 +172,8 @@ class Store:
     @contextmanager
     def lock(self) -> Iterator[None]:
         """Hold the store's runner lock (``<store>.lock``) or raise :class:`StoreLockedError`
-        naming the runner that holds it. Where ``fcntl`` does not exist (Windows) nothing is locked."""
+        naming the runner that holds it. Where ``fcntl`` does not exist (Windows) nothing is locked.
+        """
         try:
             import fcntl
         except ImportError:  # pragma: no cover - not on POSIX
@@ -222,7 +225,7 @@ class Store:
             "(SELECT COUNT(*) FROM runs r WHERE r.study = s.name AND r.error_type IS NOT NULL) "
             "FROM studies s ORDER BY s.name").fetchall()
         keys = ("name", "hash", "path", "n_runs", "created_at", "algorithms", "problems", "done", "failed")
-        out = [dict(zip(keys, r)) for r in rows]
+        out = [dict(zip(keys, r, strict=True)) for r in rows]
         for d in out:
             d["algorithms"], d["problems"] = json.loads(d["algorithms"]), json.loads(d["problems"])
         return out
@@ -232,7 +235,7 @@ class Store:
                               (name,)).fetchone()
         if row is None:
             return None
-        info = dict(zip(("name", "hash", "text", "data", "algorithms", "problems", "n_runs"), row))
+        info = dict(zip(("name", "hash", "text", "data", "algorithms", "problems", "n_runs"), row, strict=True))
         for k in ("data", "algorithms", "problems"):
             info[k] = json.loads(info[k])
         return info
@@ -278,15 +281,16 @@ class Store:
         return {(a, p, int(r)) for a, p, r in rows}
 
     def failed_count(self, study: str) -> int:
-        return self.db.execute("SELECT COUNT(*) FROM runs WHERE study=? AND error_type IS NOT NULL", (study,)).fetchone()[0]
+        return self.db.execute("SELECT COUNT(*) FROM runs WHERE study=? AND error_type IS NOT NULL",
+                               (study,)).fetchone()[0]
 
     def write(self, record: dict[str, Any]) -> bool:
         """Store one finished run (and its trace) in one transaction; False if it was already stored."""
         record = {**record, "finished_at": record.get("finished_at") or time.time()}
         row = tuple(_column(record, name) for name, _ in RUN_COLUMNS)
         key = row[:4]
-        trace = [(*key, i, int(nf), _real(bf)) for i, (nf, bf) in enumerate(zip(record.get("trace_nfev") or (),
-                                                                                record.get("trace_f") or ()))]
+        points = zip(record.get("trace_nfev") or (), record.get("trace_f") or (), strict=True)
+        trace = [(*key, i, int(nf), _real(bf)) for i, (nf, bf) in enumerate(points)]
         try:
             with self.transaction() as db:
                 db.execute(_INSERT_RUN, row)
@@ -328,7 +332,7 @@ def _real(v: Any) -> float | None:
 
 def decode(names: Iterable[str], row: tuple[Any, ...]) -> dict[str, Any]:
     """A ``runs`` row as a dict with its JSON columns decoded."""
-    out = dict(zip(names, row))
+    out = dict(zip(names, row, strict=True))
     for k in JSON_COLUMNS:
         if k in out and out[k] is not None:
             out[k] = json.loads(out[k])

@@ -165,7 +165,8 @@ class Study:
     @property
     def hash(self) -> str:
         """Hash of the study's content (formatting, comments and the ``[report]`` section, which
-        changes no run, do not count)."""
+        changes no run, do not count).
+        """
         return study_hash({k: v for k, v in self.data.items() if k != "report"})
 
     @property
@@ -535,8 +536,9 @@ class _Validator:
             for t, v in all_tags.items():
                 if not isinstance(v, (str, int, float, bool)):
                     self.fail(f"{where}.tags.{t}", f"{v!r} must be a string, number or boolean")
-            out.append(Entry(expanded["label"], expanded["spec"], self.stopping(f"{where}.stopping", expanded["stopping"]),
-                             all_tags, where, x0, expanded["problems"]))
+            entry_stopping = self.stopping(f"{where}.stopping", expanded["stopping"])
+            out.append(Entry(expanded["label"], expanded["spec"], entry_stopping, all_tags, where, x0,
+                             expanded["problems"]))
         return out
 
     def suite_entry(self, key: str, item: dict[str, Any]) -> dict[str, Any] | None:
@@ -729,7 +731,8 @@ class _Validator:
                 self.check_x0(p, built[p.label])
             for a in algorithms:
                 if p.label in built and a.label in chains and a.runs_on(p):
-                    self.check_pair(a, p, chains[a.label], built[p.label], {**stopping, **p.stopping, **a.stopping}, start)
+                    merged = {**stopping, **p.stopping, **a.stopping}
+                    self.check_pair(a, p, chains[a.label], built[p.label], merged, start)
         return {label: problem.f_star for label, problem in built.items()}
 
     def check_x0(self, p: Entry, problem: Any) -> None:

@@ -375,12 +375,13 @@ def field_values(runs: Any, f: Field) -> Any:
         if f.name == "gap":
             return (runs["fun"] - runs["f_star"]).abs()
         if f.name == "tolerance":
-            return pd.Series([_tolerance(t, s) for t, s in zip(runs["tags"], runs["stopping"])], index=runs.index)
+            return pd.Series([_tolerance(t, s) for t, s in zip(runs["tags"], runs["stopping"], strict=True)],
+                             index=runs.index)
         if f.name == "within_tolerance":
             tol = field_values(runs, Field("tolerance", "base", "tolerance"))
             gap = (runs["fun"] - runs["f_star"]).abs()
-            return pd.Series([bool(g <= t) if not (math.isnan(t) or math.isnan(g)) else None for g, t in zip(gap, tol)],
-                             index=runs.index, dtype=object)
+            return pd.Series([bool(g <= t) if not (math.isnan(t) or math.isnan(g)) else None
+                              for g, t in zip(gap, tol, strict=True)], index=runs.index, dtype=object)
         if f.name in ("success", "failed"):
             return pd.Series([None if v is None or (isinstance(v, float) and math.isnan(v)) else bool(v)
                               for v in runs[f.name]], index=runs.index, dtype=object)
@@ -450,7 +451,7 @@ def _groups(runs: Any, rows: Sequence[Field]) -> list[tuple[tuple[Any, ...], Any
     """Row groups in the order their first run appears (runs come in the study file's order)."""
     keys = [tuple(field_values(runs, f).tolist()) for f in rows]
     order: dict[tuple[Any, ...], list[int]] = {}
-    for i, key in enumerate(zip(*keys)):
+    for i, key in enumerate(zip(*keys, strict=True)):
         order.setdefault(tuple(None if _missing(k) else k for k in key), []).append(i)
     return [(key, runs.iloc[idx]) for key, idx in order.items()]
 
@@ -513,7 +514,7 @@ def build_table(runs: Any, spec: TableSpec, make_problem: Callable[[str], Any] |
     else:
         columns += [_across_label(c, v, len(spec.columns)) for v in across for c in spec.columns]
     for key, group in _groups(runs, spec.rows) if len(runs) else []:
-        row = {f.label: k for f, k in zip(spec.rows, key)}
+        row = {f.label: k for f, k in zip(spec.rows, key, strict=True)}
         if spec.across is None:
             row.update(_cells(group, spec.columns))
         else:
@@ -549,7 +550,8 @@ def _distance(A: Any, b: Any, period: float | None) -> Any:
 
 def _clusters(X: Any, tol: float, period: float | None) -> list[list[int]]:
     """Greedy clustering of points already sorted best-first: a point joins the first cluster
-    whose first (best) point is within ``tol``."""
+    whose first (best) point is within ``tol``.
+    """
     reps: list[int] = []
     members: list[list[int]] = []
     for i in range(len(X)):
@@ -575,7 +577,7 @@ def _solutions(runs: Any, spec: TableSpec, make_problem: Callable[[str], Any] | 
         built.parts.append(("", pd.DataFrame()))
     for key, group in groups:
         group = group[[x is not None for x in group["x"]]].sort_values("fun", kind="stable")
-        label = ", ".join(f"{f.label} {k}" for f, k in zip(spec.rows, key))
+        label = ", ".join(f"{f.label} {k}" for f, k in zip(spec.rows, key, strict=True))
         if group.empty:
             built.parts.append((f"{label}: no runs", pd.DataFrame()))
             continue
@@ -587,7 +589,7 @@ def _solutions(runs: Any, spec: TableSpec, make_problem: Callable[[str], Any] | 
                                  f"the runs' points {X.shape[1]}")
         reps = np.array([X[c[0]] for c in clusters])
         nearest = [int(_distance(reps, r, period).argmin()) for r in ref]
-        matched = [n for n, r in zip(nearest, ref)
+        matched = [n for n, r in zip(nearest, ref, strict=True)
                    if spec.match is None or float(_distance(reps[n], r, period)) <= spec.match]
         # solutions numbered like the reference rows they match, then the others
         order = list(dict.fromkeys(matched)) + [i for i in range(len(clusters)) if i not in matched]
@@ -614,7 +616,8 @@ def _coords(x: Any, spec: TableSpec) -> dict[str, float]:
 def _reference_rows(group: Any, ref: Any, reps: Any, nearest: list[int], number: dict[int, int], spec: TableSpec,
                     period: float | None, make_problem: Callable[[str], Any] | None) -> Any:
     """One row per reference point: nearest solution, its distance, and the point's own values
-    (the problem evaluates it as if a run had ended there)."""
+    (the problem evaluates it as if a run had ended there).
+    """
     import pandas as pd
 
     pseudo = _pseudo_runs(group, ref, spec, make_problem)
@@ -649,7 +652,7 @@ def _pseudo_runs(group: Any, ref: Any, spec: TableSpec, make_problem: Callable[[
     fun = np.asarray(problem.evaluate(X), dtype=float).reshape(-1)
     metrics = getattr(problem, "run_metrics", None)
     rows = []
-    for x, f in zip(X, fun):
+    for x, f in zip(X, fun, strict=True):
         rows.append({**first.to_dict(), "x": x.tolist(), "fun": float(f), "success": bool(problem.judge(x, float(f))),
                      "extra": metrics(x) if callable(metrics) else None, "stages": None, "nfev": None, "njev": None,
                      "nit": None, "time": None, "stop_reason": None})

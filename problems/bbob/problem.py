@@ -77,7 +77,8 @@ class BBOBProblem(Problem):
         self.function, self.instance = function, instance
         self.group = group_of(function)
         super().__init__(-BOUND, BOUND, n=n, name=f"bbob:f{function}(n={n}, instance={instance})",
-                         f_star=float(self._coco.best_value()), x_star=np.asarray(self._coco.best_parameter(), dtype=float))
+                         f_star=float(self._coco.best_value()),
+                         x_star=np.asarray(self._coco.best_parameter(), dtype=float))
 
     def _evaluate(self, X: np.ndarray) -> np.ndarray:
         return np.asarray(self._coco(np.ascontiguousarray(X, dtype=float)), dtype=float).reshape(X.shape[0])

@@ -1,4 +1,4 @@
-"""Fast elementwise sines and cosines for large batches, from one tangent, computed in place.
+r"""Fast elementwise sines and cosines for large batches, from one tangent, computed in place.
 
 Why, twice over:
 
@@ -6,9 +6,9 @@ Why, twice over:
   19 ns per element on the development machine), while float64 ``tan`` is SIMD-vectorised
   (about 2 ns). With ``t = tan(theta / 2)`` the half-angle identities
 
-  .. math:: \\sin\\theta = \\frac{2t}{1 + t^2}, \\qquad
-            \\cos\\theta = \\frac{2}{1 + t^2} - 1, \\qquad
-            \\sin^2\\theta = \\frac{1}{1 + 1/\\tan^2\\theta}
+  .. math:: \sin\theta = \frac{2t}{1 + t^2}, \qquad
+            \cos\theta = \frac{2}{1 + t^2} - 1, \qquad
+            \sin^2\theta = \frac{1}{1 + 1/\tan^2\theta}
 
   give both functions to within about 2 ulp of 1 in absolute terms (checked against
   ``np.sin``/``np.cos`` for ``|theta| <= 1e4``), the accuracy of ``theta`` itself. Near the

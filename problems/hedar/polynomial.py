@@ -1,5 +1,5 @@
-"""Polynomial Hedar functions of no single shape class: Beale, Colville, Goldstein & Price,
-Perm :math:`P_{n,\\beta}` and Powell.
+r"""Polynomial Hedar functions of no single shape class: Beale, Colville, Goldstein & Price,
+Perm :math:`P_{n,\beta}` and Powell.
 
 All are polynomials, so every gradient exists everywhere.
 """

@@ -36,13 +36,14 @@ import sys
 
 import numpy as np
 import pytest
-from timing import paired_min_times
 
 import optframe
 from optframe.algorithm import Start
 from optframe.algorithms.em import EM
 from optframe.algorithms.mdfp import MDFP
 from optframe.result import Stopping
+
+from timing import paired_min_times
 
 EM_FLOOR_RATIO = 2.2  # an EM run against its own evaluations: 0.5 ms over a 0.22-0.23 ms floor here
 COLD_WARM_RATIO = 4.0  # compiling the kernels against loading them from the cache (measured: ~10)

@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 import optframe
+
 from timing import paired_min_times
 
 SIX_D = {"ik:puma560": 1.10, "hedar:hartmann6": 1.50}  # problem -> bound on the ratio (target; guard)

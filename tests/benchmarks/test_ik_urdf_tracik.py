@@ -77,7 +77,7 @@ def tracik_run(arm: Arm, text: str, base: str, tip: str, targets: np.ndarray, ti
     lo, hi = arm.sample_box()
     mid = (lo + hi) / 2
     out: dict[str, list] = {"ok": [], "t": [], "status_ok": []}
-    for T, quat in zip(targets, quats):
+    for T, quat in zip(targets, quats, strict=True):
         t0 = time.perf_counter()
         r = pytracik.ik(solver, mid, *T[:3, 3], *quat)
         out["t"].append(time.perf_counter() - t0)
@@ -121,5 +121,6 @@ def test_against_tracik(benchmark, name):
     default = f"tracik_{TRACIK_TIMEOUTS_S[0] * 1e3:g}ms"
     info["median_ratio"] = info["optframe_median_ms"] / info[f"{default}_median_ms"]
     benchmark.extra_info.update(info)
-    print(f"\n{name}: " + ", ".join(f"{key}={v:.4g}" if isinstance(v, float) else f"{key}={v}" for key, v in info.items()))
+    shown = (f"{key}={v:.4g}" if isinstance(v, float) else f"{key}={v}" for key, v in info.items())
+    print(f"\n{name}: " + ", ".join(shown))
     assert all(ours["ok"]), f"optframe solved {sum(ours['ok'])}/{k}"

@@ -27,8 +27,9 @@ sys.path.insert(0, str(HERE.parent))  # the study test plugins live in tests/
 
 import pytest  # noqa: E402
 
-import _study_problems as sp  # noqa: E402
 from optframe.studies import load_runs, parse_study, run_study  # noqa: E402
+
+import _study_problems as sp  # noqa: E402
 
 MAX_OVERHEAD = 2e-3
 MIN_SPEEDUP = 1.6
