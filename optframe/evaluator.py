@@ -398,7 +398,8 @@ class Evaluator:
     def _single_gradient(self, G: Any) -> np.ndarray:
         """The one gradient ``(n,)`` of a one-point call (``(1, n)`` by the contract)."""
         if type(G) is np.ndarray and G.dtype == np.float64 and G.shape == (1, self.n):
-            return G[0]
+            row: np.ndarray = G[0]
+            return row
         return np.asarray(G, dtype=float).reshape(self.n)
 
     def _check_point(self, x: np.ndarray) -> None:
@@ -555,7 +556,7 @@ class Evaluator:
         self.njev += 1
         span = fwd + bwd
         span[degenerate] = 1.0
-        g = (values[:n] - values[n:]) / span
+        g: np.ndarray = (values[:n] - values[n:]) / span
         g[degenerate] = 0.0
         self._check_gradient(x, g)
         return g

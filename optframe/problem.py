@@ -201,12 +201,12 @@ class FunctionProblem(Problem):
             raise TypeError(f"fun must be callable, got {type(fun).__name__}")
         if jac is not None and jac is not True and jac is not False and not callable(jac):
             raise TypeError(f"jac must be a callable, True or None, got {jac!r}")
-        name = name or getattr(fun, "__name__", "function")
+        label: str = name if name else getattr(fun, "__name__", "function")
         if lower is not None or upper is not None:
-            lo, up = check_bounds(lower, upper, name=name)
+            lo, up = check_bounds(lower, upper, name=label)
         else:
-            lo, up = parse_bounds(bounds, name=name)
-        super().__init__(lo, up, name=name, f_star=f_star, x_star=x_star)
+            lo, up = parse_bounds(bounds, name=label)
+        super().__init__(lo, up, name=label, f_star=f_star, x_star=x_star)
         self.fun = fun
         self.jac = jac or None
         self.vectorized = bool(vectorized)
@@ -228,9 +228,16 @@ class FunctionProblem(Problem):
     def _gradient(self, X: np.ndarray) -> np.ndarray:
         if self.jac is True:
             return self._value_and_gradient(X)[1]
+        jac = self._jac()
         if self.vectorized:
-            return self._check_grads(self._call(self.jac, X), X)
-        return np.stack([self._check_grads(self._call(self.jac, x), x[None, :])[0] for x in X])
+            return self._check_grads(self._call(jac, X), X)
+        return np.stack([self._check_grads(self._call(jac, x), x[None, :])[0] for x in X])
+
+    def _jac(self) -> Callable[..., Any]:
+        """The gradient function (the evaluator asks for gradients only when ``has_gradient``)."""
+        if not callable(self.jac):
+            raise TypeError(f"{self.name}: no gradient function (jac={self.jac!r})")
+        return self.jac
 
     def _value_and_gradient(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if self.jac is not True:

@@ -24,8 +24,9 @@ EXIT_RUNS_FAILED = 3
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
     """Add ``study`` (with ``run``, ``report``, ``list`` and ``check``) to ``subparsers``."""
-    parser = subparsers.add_parser("study", help="run, report and list benchmarking studies (TOML study files)",
-                                   description="Benchmarking studies declared in TOML files.")
+    parser: argparse.ArgumentParser = subparsers.add_parser(
+        "study", help="run, report and list benchmarking studies (TOML study files)",
+        description="Benchmarking studies declared in TOML files.")
     sub = parser.add_subparsers(dest="study_command", metavar="SUBCOMMAND")
     _add_run(sub)
     _add_report(sub)

@@ -236,7 +236,7 @@ def simulated_runtimes(hits: np.ndarray, totals: np.ndarray, rng: np.random.Gene
     if not hit.any():
         return np.full(samples, np.inf)
     success_times, failed_totals = hits[hit], totals[~hit]
-    runtimes = success_times[rng.integers(0, success_times.size, samples)]
+    runtimes: np.ndarray = success_times[rng.integers(0, success_times.size, samples)]
     if failed_totals.size:
         failures = rng.geometric(hit.mean(), samples) - 1
         owner = np.repeat(np.arange(samples), failures)

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -32,8 +32,13 @@ import numpy as np
 import pandas as pd
 
 from .store import KEY, Store, StoreError, decode
-from .study import DEFAULT_TARGETS, tomllib
+from .study import DEFAULT_TARGETS
 from .tables import BuiltTable, TableSpecError, build_table, parse_report
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
 
 FORMATS = ("markdown", "csv", "latex", "parquet")
 GROUP = ["study", "problem", "algorithm"]
@@ -137,7 +142,8 @@ def _row(group: pd.DataFrame, hits: pd.DataFrame, targets: Sequence[float]) -> d
         h = np.where(reached & np.isnan(h), nfev, h)  # reached but no trace row: count all evaluations
         row[f"succ {t:g}"] = float(reached.mean())
         row[f"ERT {t:g}"] = ert(np.where(reached, h, np.nan), nfev)
-    stats = {"f best": np.min, "f mean": np.mean, "f median": np.median, "f std": lambda v: np.std(v, ddof=1)}
+    stats: dict[str, Callable[[Any], Any]] = {"f best": np.min, "f mean": np.mean, "f median": np.median,
+                                              "f std": lambda v: np.std(v, ddof=1)}
     for name, fn in stats.items():
         row[name] = float(fn(fun)) if len(fun) > (name == "f std") else np.nan
     for name in ("nfev", "njev", "time"):
@@ -186,10 +192,10 @@ class Report:
     def _builtin(self, name: str, table: str) -> str:
         if table == "results":
             res = self.results().xs(name, level="study")
-            text = res.reset_index().to_markdown(index=False, floatfmt=".4g")
+            text: str = res.reset_index().to_markdown(index=False, floatfmt=".4g")
             return "### Results (runs without error)\n\n" + text + "\n"
-        return ("### Targets: success rate and ERT (evaluations) for |f - f*| <= t\n\n"
-                + self.target_table(name).reset_index().to_markdown(index=False, floatfmt=".4g") + "\n")
+        targets: str = self.target_table(name).reset_index().to_markdown(index=False, floatfmt=".4g")
+        return "### Targets: success rate and ERT (evaluations) for |f - f*| <= t\n\n" + targets + "\n"
 
     def _heading(self, info: dict[str, Any]) -> list[str]:
         return [f"## Study `{info['name']}`\n",
@@ -240,7 +246,8 @@ class Report:
         return self.table.reset_index()
 
     def to_csv(self) -> str:
-        return self.flat().to_csv(index=False)
+        csv: str = self.flat().to_csv(index=False)
+        return csv
 
     def to_latex(self) -> str:
         from tabulate import tabulate
@@ -332,7 +339,8 @@ def _report_spec(db: Store, name: str, current: dict[str, Any]) -> Any:
 
 def _toml(path: Path) -> dict[str, Any] | None:
     try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
+        data: dict[str, Any] = tomllib.loads(path.read_text(encoding="utf-8"))
+        return data
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
         return None
 

@@ -44,7 +44,7 @@ import threading
 import time
 import traceback
 from collections import deque
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Generator, Iterable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
@@ -58,6 +58,9 @@ from .plugins import load_plugins
 from .progress import Progress
 from .store import Store, StoreFullError, is_disk_full
 from .study import Study, Suite, load_study
+
+#: What an executor yields: the finished runs' records (a generator, so the runner can close it early).
+Records = Generator[dict[str, Any], None, None]
 
 EXECUTORS = ("serial", "process", "dask")
 _WINDOW_PER_WORKER = 4  # chunks in flight per worker: enough to hide latency, bounded memory
@@ -245,7 +248,7 @@ def _start(task: RunTask, problem: Any) -> np.ndarray | None:
 
     rng = make_rng(task.seed, (task.study, "start", task.problem, task.repetition))
     lower, upper = problem.lower, problem.upper
-    X = lower + rng.random((task.start_points, problem.n)) * (upper - lower)
+    X: np.ndarray = lower + rng.random((task.start_points, problem.n)) * (upper - lower)
     return X[0] if task.start_points == 1 else X
 
 
@@ -335,7 +338,7 @@ class Chunker:
 
 
 # ---------------------------------------------------------------------- executors
-def run_serial(tasks: Iterable[RunTask], **_: Any) -> Iterator[dict[str, Any]]:
+def run_serial(tasks: Iterable[RunTask], **_: Any) -> Records:
     for task in tasks:
         yield execute_run(task)
 
@@ -422,7 +425,7 @@ def _terminate(executor: ProcessPoolExecutor) -> None:
 
 
 def run_processes(tasks: Iterable[RunTask], workers: int, plugins: Sequence[str] = (),
-                  **_: Any) -> Iterator[dict[str, Any]]:
+                  **_: Any) -> Records:
     """Local worker processes; a run that kills its worker is re-run alone and recorded as an error."""
     ctx = _mp_context()
     started = ctx.Event()  # set by the first worker that starts: tells a crash from a failed start
@@ -472,10 +475,10 @@ _START_FAILED = (
     "processes import the main script again); see the workers' error above, or use executor='serial'")
 
 
-def _drain(submit: Callable[..., Future], queue: Any, window: int,
-           suspects: list[RunTask]) -> Iterator[dict[str, Any]]:
+def _drain(submit: Callable[..., Future[list[dict[str, Any]]]], queue: Any, window: int,
+           suspects: list[RunTask]) -> Records:
     """Keep ``window`` chunks in flight; on a broken pool, move the in-flight runs to ``suspects``."""
-    inflight: dict[Future, list[RunTask]] = {}
+    inflight: dict[Future[list[dict[str, Any]]], list[RunTask]] = {}
     chunker = Chunker()
     while queue or inflight:
         broken = False
@@ -507,7 +510,7 @@ def _drain(submit: Callable[..., Future], queue: Any, window: int,
 
 
 def run_dask(tasks: Iterable[RunTask], workers: int, plugins: Sequence[str] = (), address: str | None = None,
-             **_: Any) -> Iterator[dict[str, Any]]:
+             **_: Any) -> Records:
     """Dask distributed: the cluster at ``address``, or a local one on loopback.
 
     Each chunk runs in a child process of its Dask worker (:func:`execute_chunk_isolated`); the
@@ -522,7 +525,7 @@ def run_dask(tasks: Iterable[RunTask], workers: int, plugins: Sequence[str] = ()
         yield from _run_dask(_import_distributed(), TaskQueue.of(tasks), workers, address)
 
 
-def _run_dask(distributed: Any, queue: TaskQueue, workers: int, address: str | None) -> Iterator[dict[str, Any]]:
+def _run_dask(distributed: Any, queue: TaskQueue, workers: int, address: str | None) -> Records:
     import logging
 
     cluster = None
@@ -555,7 +558,8 @@ def _dask_alone(client: Any, task: RunTask) -> dict[str, Any]:
 
     fut = client.submit(execute_chunk_isolated, [task], pure=False)
     try:
-        return fut.result()[0]
+        records: list[dict[str, Any]] = fut.result()
+        return records[0]
     except KilledWorker:
         return crash_record(task, "WorkerCrashed", _CRASHED)  # the same record as the process executor's
     finally:
@@ -619,7 +623,7 @@ def _import_distributed() -> Any:
 
 
 def _drain_dask(client: Any, as_completed: Any, queue: TaskQueue, window: int,
-                suspects: list[RunTask]) -> Iterator[dict[str, Any]]:
+                suspects: list[RunTask]) -> Records:
     """Keep ``window`` chunks in flight; a chunk whose worker died goes to ``suspects``."""
     from distributed import KilledWorker
 
@@ -740,7 +744,9 @@ def _workers(workers: int | None) -> int:
     return workers
 
 
-def _pick(executor: str, tasks: TaskQueue) -> Callable[..., Iterator[dict[str, Any]]]:
+def _pick(executor: str, tasks: TaskQueue) -> Callable[..., Records]:
     if not tasks:  # nothing to do: no pool or cluster to start
         return run_serial
-    return {"serial": run_serial, "process": run_processes, "dask": run_dask}[executor]
+    executors: dict[str, Callable[..., Records]] = {"serial": run_serial, "process": run_processes,
+                                                     "dask": run_dask}
+    return executors[executor]

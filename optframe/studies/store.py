@@ -84,13 +84,17 @@ class StoreFullError(StoreError):
     """The disk holding the store is full; every stored run is kept."""
 
 
+#: SQLite's primary result code SQLITE_FULL (``sqlite3.SQLITE_FULL``, which Python 3.10 lacks).
+_SQLITE_FULL = 13
+
+
 def is_disk_full(exc: BaseException) -> bool:
     """Whether ``exc`` is SQLite's "database or disk is full" (or the OS's ENOSPC)."""
     if isinstance(exc, OSError):
         return exc.errno in (errno.ENOSPC, errno.EDQUOT)
-    code = getattr(exc, "sqlite_errorcode", None)
+    code = getattr(exc, "sqlite_errorcode", None)  # Python >= 3.11
     if code is not None:
-        return code & 0xFF == sqlite3.SQLITE_FULL
+        return bool(code & 0xFF == _SQLITE_FULL)
     return "disk is full" in str(exc) or "database or disk is full" in str(exc)
 
 
@@ -167,7 +171,7 @@ class Store:
     def count(self, study: str | None = None) -> int:
         """Runs stored (of ``study``, or of every study)."""
         where, args = ("WHERE study=?", (study,)) if study else ("", ())
-        return self.db.execute(f"SELECT COUNT(*) FROM runs {where}", args).fetchone()[0]
+        return int(self.db.execute(f"SELECT COUNT(*) FROM runs {where}", args).fetchone()[0])
 
     @contextmanager
     def lock(self) -> Iterator[None]:
@@ -281,8 +285,8 @@ class Store:
         return {(a, p, int(r)) for a, p, r in rows}
 
     def failed_count(self, study: str) -> int:
-        return self.db.execute("SELECT COUNT(*) FROM runs WHERE study=? AND error_type IS NOT NULL",
-                               (study,)).fetchone()[0]
+        return int(self.db.execute("SELECT COUNT(*) FROM runs WHERE study=? AND error_type IS NOT NULL",
+                                   (study,)).fetchone()[0])
 
     def write(self, record: dict[str, Any]) -> bool:
         """Store one finished run (and its trace) in one transaction; False if it was already stored."""

@@ -327,6 +327,7 @@ def _suite(path: str, text: str, data: dict[str, Any], repetitions: int | None, 
         names.setdefault(s.name, s.path)
     if errors:
         raise StudyError(path, errors)
+    assert isinstance(name, str)  # a bad name is one of the errors above
     return Suite(name=name, path=path, text=text, data=data, studies=tuple(studies), description=description,
                  variant=variant)
 
@@ -420,7 +421,7 @@ class _Validator:
         if value not in choices:
             self.fail(key, f"{value!r} must be one of {', '.join(map(repr, choices))}")
             return choices[0]
-        return value
+        return str(value)  # one of the choices
 
     def text_value(self, key: str, value: Any) -> str:
         if not isinstance(value, str):
@@ -570,15 +571,16 @@ class _Validator:
             return None
         axes = [self.id_list(f"{where}.{k}", suite.get(k), k[:-1]) for k in ("functions", "instances")]
         dims = self.dimensions(f"{where}.dimensions", suite.get("dimensions"))
-        if None in axes or dims is None:
+        ids, instances = axes
+        if ids is None or instances is None or dims is None:
             return None
-        functions: list[Any] = axes[0]
+        functions: list[Any] = ids
         if name in SUITE_GROUPS:  # the group travels with the function, as a tag
             functions = [{"function": f, "group": next((g for a, b, g in SUITE_GROUPS[name] if a <= f <= b), "other")}
                          for f in functions]
         return {**item, "spec": f"{name}:f{{function}}(n={{n}}, instance={{instance}})",
                 "label": item.get("label", f"{name}-f{{function}}-{{n}}d-i{{instance}}"),
-                "grid": {"function": functions, "n": dims, "instance": axes[1]}}
+                "grid": {"function": functions, "n": dims, "instance": instances}}
 
     def id_list(self, key: str, value: Any, what: str) -> list[int] | None:
         """Positive integers from a list (of integers and ``"a-b"`` ranges) or one range string."""

@@ -326,6 +326,7 @@ def _table(t: dict[str, Any], key: str, fail: Callable[[str, str], None]) -> Tab
     out.update(_solution_options(t, key, kind, bad))
     if not ok:
         return None
+    assert isinstance(name, str)  # a missing or bad name has failed the checks above
     return TableSpec(name=name, title=title, kind=kind, floatfmt=fmt, **out)
 
 
@@ -442,8 +443,9 @@ def aggregate(values: Sequence[Any], agg: str) -> Any:
         raise TableSpecError(f"{agg} needs numbers, got {present[:3]!r}") from None
     if arr.size == 0 or (agg == "std" and arr.size < 2):
         return math.nan
-    fn = {"mean": np.mean, "median": np.median, "min": np.min, "max": np.max, "sum": np.sum,
-          "std": lambda a: np.std(a, ddof=1)}[agg]
+    aggregations: dict[str, Callable[[Any], Any]] = {"mean": np.mean, "median": np.median, "min": np.min,
+                                                     "max": np.max, "sum": np.sum, "std": lambda a: np.std(a, ddof=1)}
+    fn = aggregations[agg]
     return float(fn(arr))
 
 

@@ -223,7 +223,7 @@ class Schwefel(HedarProblem):
     def closed_form_optimum(self, n: int) -> tuple[float, Any]:
         k = self.constants
         x1 = facts(self.hedar_id)["optima"][0]["x_star"][0][0]  # separable: the 1-D minimiser
-        return n * (k["offset_per_dim"] - k["offset_per_dim_exact"]), [np.full(n, x1)]
+        return float(n * (k["offset_per_dim"] - k["offset_per_dim_exact"])), [np.full(n, x1)]
 
     def _evaluate(self, X: np.ndarray) -> np.ndarray:
         offset = self.constants["offset_per_dim"] * self.n

@@ -76,7 +76,7 @@ class PowerSum(HedarProblem):
     def _brackets(self, X: np.ndarray):
         """Yield ``(k, x^(k-1), r_k)`` for k = 1..n (loop over the dimension, not the points)."""
         power = np.ones_like(X)
-        for k, b in enumerate(self.constants["b"], start=1):
+        for k, b in enumerate(np.asarray(self.constants["b"]), start=1):  # (the constants' type admits floats)
             previous, power = power, power * X
             yield k, previous, power.sum(axis=1) - b
 
