@@ -29,12 +29,13 @@ import os
 import socket
 import sqlite3
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from ..errors import OptframeError
+from .record import RunRecord
 
 SCHEMA_VERSION = 1
 
@@ -288,7 +289,7 @@ class Store:
         return int(self.db.execute("SELECT COUNT(*) FROM runs WHERE study=? AND error_type IS NOT NULL",
                                    (study,)).fetchone()[0])
 
-    def write(self, record: dict[str, Any]) -> bool:
+    def write(self, record: RunRecord) -> bool:
         """Store one finished run (and its trace) in one transaction; False if it was already stored."""
         record = {**record, "finished_at": record.get("finished_at") or time.time()}
         row = tuple(_column(record, name) for name, _ in RUN_COLUMNS)
@@ -320,7 +321,7 @@ def _abspath(path: str) -> str:
     return str(p.resolve()) if p.exists() else path
 
 
-def _column(record: dict[str, Any], name: str) -> Any:
+def _column(record: Mapping[str, object], name: str) -> Any:
     value = record.get(name)
     if name in JSON_COLUMNS:
         return None if value is None else json.dumps(value)
@@ -334,10 +335,10 @@ def _real(v: Any) -> float | None:
     return None if math.isnan(v) else v
 
 
-def decode(names: Iterable[str], row: tuple[Any, ...]) -> dict[str, Any]:
-    """A ``runs`` row as a dict with its JSON columns decoded."""
+def decode(names: Iterable[str], row: tuple[Any, ...]) -> RunRecord:
+    """A ``runs`` row (of the columns ``names``) as a run record with its JSON columns decoded."""
     out = dict(zip(names, row, strict=True))
     for k in JSON_COLUMNS:
         if k in out and out[k] is not None:
             out[k] = json.loads(out[k])
-    return out
+    return cast(RunRecord, out)  # the columns are the record's keys (tests/test_studies_record.py)
