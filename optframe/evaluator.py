@@ -522,7 +522,9 @@ class Evaluator:
         if stop:
             if clean[i] < self.scope_f:
                 self._improve(X[i], float(clean[i]), first_count + i + 1)
-            j = int(np.flatnonzero(bad)[0])
+            # the first value that stops the run: under "inf" a NaN before it only becomes +inf
+            stops = bad if self.nonfinite == "stop" else values == -math.inf
+            j = int(np.flatnonzero(stops)[0])
             self._nonfinite_value(X[j], float(values[j]))
         return clean, i
 
