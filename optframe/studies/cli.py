@@ -24,8 +24,9 @@ EXIT_RUNS_FAILED = 3
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
     """Add ``study`` (with ``run``, ``report``, ``list`` and ``check``) to ``subparsers``."""
-    parser = subparsers.add_parser("study", help="run, report and list benchmarking studies (TOML study files)",
-                                   description="Benchmarking studies declared in TOML files.")
+    parser: argparse.ArgumentParser = subparsers.add_parser(
+        "study", help="run, report and list benchmarking studies (TOML study files)",
+        description="Benchmarking studies declared in TOML files.")
     sub = parser.add_subparsers(dest="study_command", metavar="SUBCOMMAND")
     _add_run(sub)
     _add_report(sub)
@@ -118,7 +119,8 @@ def _tolerance(text: str) -> float:
 def _stop_on_sigterm() -> Iterator[None]:
     """SIGTERM (``timeout``, a batch scheduler, ``kill``) stops the run like Ctrl-C: the runner
     terminates its workers, keeps every stored run and exits with 130. A second SIGTERM during
-    that cleanup ends the process at once (workers still die with it)."""
+    that cleanup ends the process at once (workers still die with it).
+    """
     import signal
 
     def stop(signum: int, frame: Any) -> None:

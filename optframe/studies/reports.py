@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -32,8 +32,13 @@ import numpy as np
 import pandas as pd
 
 from .store import KEY, Store, StoreError, decode
-from .study import DEFAULT_TARGETS, tomllib
+from .study import DEFAULT_TARGETS
 from .tables import BuiltTable, TableSpecError, build_table, parse_report
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
 
 FORMATS = ("markdown", "csv", "latex", "parquet")
 GROUP = ["study", "problem", "algorithm"]
@@ -95,7 +100,8 @@ def first_hits(runs: pd.DataFrame, traces: pd.DataFrame, targets: Sequence[float
 
 def ert(evals_to_hit: np.ndarray, nfev: np.ndarray) -> float:
     """COCO's ERT: each run's evaluations until its first hit (NaN: no hit, then all of its
-    evaluations count), summed over runs, divided by the number of hits."""
+    evaluations count), summed over runs, divided by the number of hits.
+    """
     hit = ~np.isnan(evals_to_hit)
     if not hit.any():
         return math.inf
@@ -108,7 +114,7 @@ def summary_table(runs: pd.DataFrame, traces: pd.DataFrame, targets: Sequence[fl
     hits = first_hits(runs, traces, targets)
     rows = []
     for key, group in runs.groupby(GROUP, sort=False):
-        rows.append({**dict(zip(GROUP, key)), **_row(group, hits, targets)})
+        rows.append({**dict(zip(GROUP, key, strict=True)), **_row(group, hits, targets)})
     table = pd.DataFrame(rows, columns=[*GROUP, *_columns(targets)])
     if order:
         table = _ordered(table, order)
@@ -136,7 +142,8 @@ def _row(group: pd.DataFrame, hits: pd.DataFrame, targets: Sequence[float]) -> d
         h = np.where(reached & np.isnan(h), nfev, h)  # reached but no trace row: count all evaluations
         row[f"succ {t:g}"] = float(reached.mean())
         row[f"ERT {t:g}"] = ert(np.where(reached, h, np.nan), nfev)
-    stats = {"f best": np.min, "f mean": np.mean, "f median": np.median, "f std": lambda v: np.std(v, ddof=1)}
+    stats: dict[str, Callable[[Any], Any]] = {"f best": np.min, "f mean": np.mean, "f median": np.median,
+                                              "f std": lambda v: np.std(v, ddof=1)}
     for name, fn in stats.items():
         row[name] = float(fn(fun)) if len(fun) > (name == "f std") else np.nan
     for name in ("nfev", "njev", "time"):
@@ -150,8 +157,8 @@ def _ordered(table: pd.DataFrame, order: dict[str, tuple[list[str], list[str]]])
         return table
     rank = {(study, kind, label): i for study, (algos, probs) in order.items()
             for kind, labels in (("a", algos), ("p", probs)) for i, label in enumerate(labels)}
-    p = [rank.get((s, "p", x), len(rank)) for s, x in zip(table["study"], table["problem"])]
-    a = [rank.get((s, "a", x), len(rank)) for s, x in zip(table["study"], table["algorithm"])]
+    p = [rank.get((s, "p", x), len(rank)) for s, x in zip(table["study"], table["problem"], strict=True)]
+    a = [rank.get((s, "a", x), len(rank)) for s, x in zip(table["study"], table["algorithm"], strict=True)]
     table = table.assign(_p=p, _a=a).sort_values(["study", "_p", "_a"], kind="stable")
     return table.drop(columns=["_p", "_a"]).reset_index(drop=True)
 
@@ -185,10 +192,10 @@ class Report:
     def _builtin(self, name: str, table: str) -> str:
         if table == "results":
             res = self.results().xs(name, level="study")
-            text = res.reset_index().to_markdown(index=False, floatfmt=".4g")
+            text: str = res.reset_index().to_markdown(index=False, floatfmt=".4g")
             return "### Results (runs without error)\n\n" + text + "\n"
-        return ("### Targets: success rate and ERT (evaluations) for |f - f*| <= t\n\n"
-                + self.target_table(name).reset_index().to_markdown(index=False, floatfmt=".4g") + "\n")
+        targets: str = self.target_table(name).reset_index().to_markdown(index=False, floatfmt=".4g")
+        return "### Targets: success rate and ERT (evaluations) for |f - f*| <= t\n\n" + targets + "\n"
 
     def _heading(self, info: dict[str, Any]) -> list[str]:
         return [f"## Study `{info['name']}`\n",
@@ -239,7 +246,8 @@ class Report:
         return self.table.reset_index()
 
     def to_csv(self) -> str:
-        return self.flat().to_csv(index=False)
+        csv: str = self.flat().to_csv(index=False)
+        return csv
 
     def to_latex(self) -> str:
         from tabulate import tabulate
@@ -331,14 +339,16 @@ def _report_spec(db: Store, name: str, current: dict[str, Any]) -> Any:
 
 def _toml(path: Path) -> dict[str, Any] | None:
     try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
+        data: dict[str, Any] = tomllib.loads(path.read_text(encoding="utf-8"))
+        return data
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
         return None
 
 
 def file_report_sections(source: str | Path, _seen: tuple[Path, ...] = ()) -> dict[str, Any]:
     """``{study name: its [report] section}`` read from a study or suite file (empty for a store):
-    a report edited after the runs needs no new run (the section is not part of the study's hash)."""
+    a report edited after the runs needs no new run (the section is not part of the study's hash).
+    """
     path = Path(source)
     data = _toml(path) if path.suffix == ".toml" else None
     if data is None or path.resolve() in _seen:
@@ -372,7 +382,8 @@ def suite_studies(source: str | Path) -> list[str] | None:
     return list(file_report_sections(path))
 
 
-def resolve(store_or_file: str | Path, study: str | None = None, store: str | Path | None = None) -> tuple[Path, str | None]:
+def resolve(store_or_file: str | Path, study: str | None = None,
+            store: str | Path | None = None) -> tuple[Path, str | None]:
     """A store path and study name from a store or a study file (whose default store is used)."""
     path = Path(store_or_file)
     if path.suffix == ".toml":

@@ -29,12 +29,13 @@ import os
 import socket
 import sqlite3
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from ..errors import OptframeError
+from .record import RunRecord
 
 SCHEMA_VERSION = 1
 
@@ -84,13 +85,17 @@ class StoreFullError(StoreError):
     """The disk holding the store is full; every stored run is kept."""
 
 
+#: SQLite's primary result code SQLITE_FULL (``sqlite3.SQLITE_FULL``, which Python 3.10 lacks).
+_SQLITE_FULL = 13
+
+
 def is_disk_full(exc: BaseException) -> bool:
     """Whether ``exc`` is SQLite's "database or disk is full" (or the OS's ENOSPC)."""
     if isinstance(exc, OSError):
         return exc.errno in (errno.ENOSPC, errno.EDQUOT)
-    code = getattr(exc, "sqlite_errorcode", None)
+    code = getattr(exc, "sqlite_errorcode", None)  # Python >= 3.11
     if code is not None:
-        return code & 0xFF == sqlite3.SQLITE_FULL
+        return bool(code & 0xFF == _SQLITE_FULL)
     return "disk is full" in str(exc) or "database or disk is full" in str(exc)
 
 
@@ -131,7 +136,8 @@ class Store:
     def _connect_read_only(self) -> sqlite3.Connection:
         """Read-only: ``mode=ro`` (which needs the WAL's shared-memory file, made if missing),
         else ``immutable=1`` where even that cannot be made (a read-only folder or medium, where
-        no runner can be writing)."""
+        no runner can be writing).
+        """
         uri = self.path.resolve().as_uri()
         try:
             db = sqlite3.connect(f"{uri}?mode=ro", uri=True, isolation_level=None, timeout=30.0)
@@ -157,7 +163,8 @@ class Store:
     def _check_version(self) -> None:
         version = self.db.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()[0]
         if int(version) != SCHEMA_VERSION:
-            raise StoreError(f"{self.path} has store schema version {version}; this optframe reads version {SCHEMA_VERSION}")
+            raise StoreError(f"{self.path} has store schema version {version}; "
+                             f"this optframe reads version {SCHEMA_VERSION}")
 
     def close(self) -> None:
         self.db.close()
@@ -165,12 +172,13 @@ class Store:
     def count(self, study: str | None = None) -> int:
         """Runs stored (of ``study``, or of every study)."""
         where, args = ("WHERE study=?", (study,)) if study else ("", ())
-        return self.db.execute(f"SELECT COUNT(*) FROM runs {where}", args).fetchone()[0]
+        return int(self.db.execute(f"SELECT COUNT(*) FROM runs {where}", args).fetchone()[0])
 
     @contextmanager
     def lock(self) -> Iterator[None]:
         """Hold the store's runner lock (``<store>.lock``) or raise :class:`StoreLockedError`
-        naming the runner that holds it. Where ``fcntl`` does not exist (Windows) nothing is locked."""
+        naming the runner that holds it. Where ``fcntl`` does not exist (Windows) nothing is locked.
+        """
         try:
             import fcntl
         except ImportError:  # pragma: no cover - not on POSIX
@@ -222,7 +230,7 @@ class Store:
             "(SELECT COUNT(*) FROM runs r WHERE r.study = s.name AND r.error_type IS NOT NULL) "
             "FROM studies s ORDER BY s.name").fetchall()
         keys = ("name", "hash", "path", "n_runs", "created_at", "algorithms", "problems", "done", "failed")
-        out = [dict(zip(keys, r)) for r in rows]
+        out = [dict(zip(keys, r, strict=True)) for r in rows]
         for d in out:
             d["algorithms"], d["problems"] = json.loads(d["algorithms"]), json.loads(d["problems"])
         return out
@@ -232,7 +240,7 @@ class Store:
                               (name,)).fetchone()
         if row is None:
             return None
-        info = dict(zip(("name", "hash", "text", "data", "algorithms", "problems", "n_runs"), row))
+        info = dict(zip(("name", "hash", "text", "data", "algorithms", "problems", "n_runs"), row, strict=True))
         for k in ("data", "algorithms", "problems"):
             info[k] = json.loads(info[k])
         return info
@@ -278,15 +286,16 @@ class Store:
         return {(a, p, int(r)) for a, p, r in rows}
 
     def failed_count(self, study: str) -> int:
-        return self.db.execute("SELECT COUNT(*) FROM runs WHERE study=? AND error_type IS NOT NULL", (study,)).fetchone()[0]
+        return int(self.db.execute("SELECT COUNT(*) FROM runs WHERE study=? AND error_type IS NOT NULL",
+                                   (study,)).fetchone()[0])
 
-    def write(self, record: dict[str, Any]) -> bool:
+    def write(self, record: RunRecord) -> bool:
         """Store one finished run (and its trace) in one transaction; False if it was already stored."""
         record = {**record, "finished_at": record.get("finished_at") or time.time()}
         row = tuple(_column(record, name) for name, _ in RUN_COLUMNS)
         key = row[:4]
-        trace = [(*key, i, int(nf), _real(bf)) for i, (nf, bf) in enumerate(zip(record.get("trace_nfev") or (),
-                                                                                record.get("trace_f") or ()))]
+        points = zip(record.get("trace_nfev") or (), record.get("trace_f") or (), strict=True)
+        trace = [(*key, i, int(nf), _real(bf)) for i, (nf, bf) in enumerate(points)]
         try:
             with self.transaction() as db:
                 db.execute(_INSERT_RUN, row)
@@ -312,7 +321,7 @@ def _abspath(path: str) -> str:
     return str(p.resolve()) if p.exists() else path
 
 
-def _column(record: dict[str, Any], name: str) -> Any:
+def _column(record: Mapping[str, object], name: str) -> Any:
     value = record.get(name)
     if name in JSON_COLUMNS:
         return None if value is None else json.dumps(value)
@@ -326,10 +335,10 @@ def _real(v: Any) -> float | None:
     return None if math.isnan(v) else v
 
 
-def decode(names: Iterable[str], row: tuple[Any, ...]) -> dict[str, Any]:
-    """A ``runs`` row as a dict with its JSON columns decoded."""
-    out = dict(zip(names, row))
+def decode(names: Iterable[str], row: tuple[Any, ...]) -> RunRecord:
+    """A ``runs`` row (of the columns ``names``) as a run record with its JSON columns decoded."""
+    out = dict(zip(names, row, strict=True))
     for k in JSON_COLUMNS:
         if k in out and out[k] is not None:
             out[k] = json.loads(out[k])
-    return out
+    return cast(RunRecord, out)  # the columns are the record's keys (tests/test_studies_record.py)
