@@ -72,7 +72,8 @@ class BasinMemory:
 
     def add(self, x: np.ndarray | None, f: float | None = None) -> None:
         """Remember a start or end point of a local search and its value (``None``: unknown,
-        taken as ``-inf``, so it blocks every start near it); ``x=None`` is skipped."""
+        taken as ``-inf``, so it blocks every start near it); ``x=None`` is skipped.
+        """
         if x is not None and np.all(np.isfinite(x)):
             self._points.append(self._unit(x))
             self._values.append(-np.inf if f is None else float(f))
@@ -83,7 +84,8 @@ class BasinMemory:
 
     def is_new(self, x: np.ndarray, samples: int, f: float | None = None) -> bool:
         """Whether a start ``x`` (value ``f``; ``None``: unknown) may be searched: no remembered
-        point at least as good as ``f`` lies within ``r_k`` (``k = samples``) of it."""
+        point at least as good as ``f`` lies within ``r_k`` (``k = samples``) of it.
+        """
         if not self._points:
             return True
         d2 = np.sum((np.asarray(self._points) - self._unit(x)) ** 2, axis=1)

@@ -22,10 +22,10 @@ makes is one entry of ``Result.stages``.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass, field, replace
-from typing import Any, Iterator
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -38,7 +38,7 @@ from .problem import Problem
 from .registry import Alias, algorithms
 from .result import CONVERGED, STOP_REASONS, Result, Stopping
 from .seeding import SeedLike, make_rng
-from .spec import ItemSpec, RepeatSpec, StageSpec, parse_chain
+from .spec import ItemSpec, RepeatSpec, parse_chain
 
 _MAX_ALIAS_DEPTH = 8
 
@@ -262,7 +262,8 @@ def _build_stages(specs: list[ItemSpec], depth: int) -> list[tuple[Algorithm, St
 def run_items(chain: Chain, run: RunContext, start: Start,
               rng: np.random.Generator) -> tuple[Outcome | None, list[Result], bool, Start]:
     """Run a chain's stages in order in ``run``; returns the last outcome, every stage result,
-    whether a stop signal ended it, and the start the next stage would get."""
+    whether a stop signal ended it, and the start the next stage would get.
+    """
     results: list[Result] = []
     outcome: Outcome | None = None
     stopped = False
@@ -281,7 +282,8 @@ def run_items(chain: Chain, run: RunContext, start: Start,
 
 def _signalled(result: Result, ev: Evaluator, outer: float) -> bool:
     """Whether a stage result that ended by a stop signal ends the enclosing level too: every
-    signal does, except a budget signal from a cap below ``outer`` (the enclosing budget)."""
+    signal does, except a budget signal from a cap below ``outer`` (the enclosing budget).
+    """
     if result.stop_reason == "budget":
         return ev.nfev >= outer
     return result.stop_reason in ("target", "time", "callback", "nonfinite")
@@ -290,7 +292,8 @@ def _signalled(result: Result, ev: Evaluator, outer: float) -> bool:
 @contextmanager
 def _capped(ev: Evaluator, budget: int | None) -> Iterator[float]:
     """Lower the evaluator's budget to ``budget`` more evaluations for a while; yields the
-    enclosing budget (restored on exit). The evaluator's exact cut then applies to the cap."""
+    enclosing budget (restored on exit). The evaluator's exact cut then applies to the cap.
+    """
     outer = ev.max_evals
     if budget is not None:
         ev.max_evals = min(outer, ev.nfev + budget)
@@ -363,7 +366,8 @@ def _remember(memory: BasinMemory, start: Start, ev: Evaluator) -> None:
 
 def _new_starts(start: Start, memory: BasinMemory, ev: Evaluator, k: int) -> Start | None:
     """The (up to ``k``) best start points farther than the critical distance from every
-    remembered basin point; ``None`` when there is none. An empty start stays empty."""
+    remembered basin point; ``None`` when there is none. An empty start stays empty.
+    """
     ranked = start.ranked()
     if ranked.empty:
         return start
@@ -436,7 +440,8 @@ def _best(ev: Evaluator, start: Start) -> tuple[np.ndarray, float]:
 def _judge(problem: Problem, x: np.ndarray, fun: float, reason: str, atol: float | None,
            target: float | None = None) -> bool | None:
     """The framework's judge: the problem's own test when it has one, else ``fun <= target`` when
-    a target is given, else None (no known optimum: no claim of success; see ``stop_reason``)."""
+    a target is given, else None (no known optimum: no claim of success; see ``stop_reason``).
+    """
     if not np.all(np.isfinite(x)):
         return False
     verdict = problem.judge(x, fun) if atol is None else problem.judge(x, fun, atol)

@@ -385,7 +385,8 @@ class Evaluator:
     def lift_cap(self, max_evals: float) -> None:
         """Restore the run's budget ``max_evals`` after a stage's own cap (``budget=``, a restart's
         share). A budget stop latched at the cap is released when the run's budget is not spent,
-        so the next stage may evaluate; any other latched signal stays."""
+        so the next stage may evaluate; any other latched signal stays.
+        """
         self.max_evals = max_evals
         if isinstance(self.stop_signal, BudgetExhausted) and self.nfev < max_evals:
             self.stop_signal = None

@@ -100,7 +100,8 @@ def minimize(
 
 def _problem(fun: Any, bounds: Any, jac: Any, vectorized: bool, f_star: Any) -> Problem:
     """The problem of a call; bounds (or jac, f_star) given with a registry problem are refused,
-    never ignored: the registry problem's box, gradient and optimum are its own."""
+    never ignored: the registry problem's box, gradient and optimum are its own.
+    """
     if isinstance(fun, str) and (bounds is not None or jac is not None or f_star is not None):
         given = ", ".join(k for k, v in (("bounds", bounds), ("jac", jac), ("f_star", f_star)) if v is not None)
         problem = as_problem(fun)

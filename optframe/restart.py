@@ -34,13 +34,12 @@ from typing import Any, Literal
 
 import numpy as np
 
+from . import sizing
 from .algorithm import Algorithm, Outcome, Start
 from .chain import Chain, CompositeStage, RunContext, _capped, _signalled, run_items
-from . import sizing
 from .errors import ParameterError, SpecError
 from .params import Params, param
 from .result import Result
-
 
 #: Parameter names taken for the population when a stage declares no ``population_param``
 #: (pycma's and scipy's ``popsize``, NLopt's ``population``, EM's ``m``).
@@ -105,7 +104,8 @@ class Restart(CompositeStage):
     def body_at(self, i: int, n: int) -> Chain:
         """The body of restart ``i`` (from 0) on an ``n``-dimensional problem, its population
         grown by ``grow ** i``. A population left at ``None`` (the stage's default) is taken to be
-        CMA-ES's ``4 + floor(3 ln n)``, one at ``"auto"`` to be :func:`optframe.sizing.population`."""
+        CMA-ES's ``4 + floor(3 ln n)``, one at ``"auto"`` to be :func:`optframe.sizing.population`.
+        """
         if self._grown_at is None or i == 0:
             return self.body
         index, key, base = self._grown_at

@@ -33,7 +33,8 @@ def iterations(n: int, m: int, remaining: float, share: float = DEFAULT_SHARE, p
                first: int | None = None) -> int:
     """``per_dimension * n`` iterations, capped so that ``first + (m - 1) * iterations`` (the
     stage's cost: ``first`` evaluations at the start, ``m - 1`` per iteration) stays within
-    ``share * remaining``; at least 1."""
+    ``share * remaining``; at least 1.
+    """
     first = m if first is None else first
     cap = per_dimension * n
     if math.isfinite(remaining):

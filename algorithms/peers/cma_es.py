@@ -41,7 +41,6 @@ from optframe.extras import require
 from optframe.params import Params, param
 from optframe.result import Stopping
 
-
 #: pycma's termination keys -> optframe stop reasons.
 _REASONS = {
     "tolfun": "ftol", "tolfunhist": "ftol", "tolfunrel": "ftol", "tolflatfitness": "stalled",

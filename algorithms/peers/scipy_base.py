@@ -65,7 +65,8 @@ class ScipyAlgorithm(Algorithm[SP]):
 
     def cap(self, obj: Projected, stopping: Stopping, own: int | None) -> int:
         """The iteration cap to give scipy: the stage's own lowered by the run's ``max_iter``;
-        without either, unbounded (then a budget or time limit must end the run)."""
+        without either, unbounded (then a budget or time limit must end the run).
+        """
         cap = stopping.iteration_cap(own)
         if cap is None:
             require_stop_rule(obj.ev, f"{self.name} with max_iter=None")
@@ -85,7 +86,8 @@ class ScipyAlgorithm(Algorithm[SP]):
     @staticmethod
     def fused(obj: Projected, fd: str) -> tuple[Callable[..., Any], bool | None]:
         """``(fun, jac)`` for :func:`scipy.optimize.minimize`: the fused value-and-gradient call
-        when the problem has a gradient (or ``fd='evaluator'``), else the value and scipy's differences."""
+        when the problem has a gradient (or ``fd='evaluator'``), else the value and scipy's differences.
+        """
         if obj.ev.has_gradient or fd == "evaluator":
             return obj.fun_and_grad, True
         return obj.fun, None

@@ -70,7 +70,8 @@ def ik_urdf(file: str, tip: str | None = None, base: str | None = None, continuo
             position_only: bool = False) -> IKProblem:
     """IK problem of the chain ``base`` -> ``tip`` of a URDF file (``ik:urdf(file=..., tip=...)``;
     a relative path is taken from the working directory). The target options are those of
-    ``ik:<robot>``; without one, the configuration 30 % into each joint's sampling range."""
+    ``ik:<robot>``; without one, the configuration 30 % into each joint's sampling range.
+    """
     return _problem(urdf_arm(file, base, tip, None if continuous_limits is None else tuple(continuous_limits)),
                     joints, pose, xyz, rot, quat, release_limits, position, orientation, w_rot, tol_pos, tol_rot,
                     position_only)
@@ -78,7 +79,8 @@ def ik_urdf(file: str, tip: str | None = None, base: str | None = None, continuo
 
 def urdf_arm(file: str, base: str | None = None, tip: str | None = None, continuous_limits: Any = None) -> Arm:
     """``Arm.from_urdf`` of a file, parsed once per file version and chain (a study builds the
-    problem once per run)."""
+    problem once per run).
+    """
     path = os.path.abspath(os.fspath(file))
     stamp = os.stat(path).st_mtime_ns if os.path.isfile(path) else None
     return _urdf_arm(path, stamp, base, tip, continuous_limits)

@@ -25,7 +25,8 @@ _robots: weakref.WeakKeyDictionary[Arm, Any] = weakref.WeakKeyDictionary()
 
 def eaik_robot(arm: Arm) -> Any:
     """The EAIK ``DhRobot`` of a standard-DH all-revolute arm, its FK checked against the arm's
-    (offsets, base and tool are handled by :func:`analytic_solutions`)."""
+    (offsets, base and tool are handled by :func:`analytic_solutions`).
+    """
     if arm in _robots:
         return _robots[arm]
     try:
@@ -52,7 +53,8 @@ def eaik_robot(arm: Arm) -> Any:
 
 def analytic_solutions(arm: Arm, T: np.ndarray) -> np.ndarray:
     """Every candidate EAIK returns for the pose ``T`` (4x4), as the arm's joint values
-    ``(s, n)`` (unchecked: see :func:`optframe.problems.ik.solve.solve_ik`)."""
+    ``(s, n)`` (unchecked: see :func:`optframe.problems.ik.solve.solve_ik`).
+    """
     bot = eaik_robot(arm)
     assert arm.joints is not None  # (eaik_robot refuses arms without DH rows)
     offsets = np.array([j.theta for j in arm.joints])

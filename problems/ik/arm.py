@@ -137,7 +137,8 @@ def _trans(x: float = 0.0, z: float = 0.0) -> np.ndarray:
 
 def _twist(alpha: float) -> tuple[float, float]:
     """cos and sin of a DH twist, exact zeros for the common +-90 degree twists (FK free of
-    6e-17 noise)."""
+    6e-17 noise).
+    """
     c, s = math.cos(alpha), math.sin(alpha)
     return (0.0 if abs(c) < 1e-15 else c), (0.0 if abs(s) < 1e-15 else s)
 
@@ -340,7 +341,8 @@ class Arm:
     def from_urdf(cls, urdf: str | PathLike[str], base_link: str | None = None, tip_link: str | None = None,
                   **kw: Any) -> Arm:
         """An arm from a URDF file or string: the chain from ``base_link`` (default: the
-        root) to ``tip_link`` (default: the only leaf). See :func:`.urdf.arm_from_urdf`."""
+        root) to ``tip_link`` (default: the only leaf). See :func:`.urdf.arm_from_urdf`.
+        """
         from .urdf import arm_from_urdf  # yourdfpy is optional: imported on use
 
         return arm_from_urdf(urdf, base_link=base_link, tip_link=tip_link, **kw)
@@ -422,7 +424,8 @@ class Arm:
 
     def link_matrices(self, Q: np.ndarray) -> np.ndarray:
         """The link matrices ``L_i`` of a batch ``Q (k, n)`` (a DH arm's ``A_i``), laid out
-        ``(n, k, 4, 4)``."""
+        ``(n, k, 4, 4)``.
+        """
         QT = Q.T
         theta = QT * self.revolute[:, None] + self._theta0 if self._pri_idx.size else QT + self._theta0
         A = np.cos(theta)[..., None, None] * self._Mc + np.sin(theta)[..., None, None] * self._Ms + self._M1
@@ -432,7 +435,8 @@ class Arm:
 
     def _frames_nk(self, Q: np.ndarray) -> np.ndarray:
         """Frames ``W_0, W_0 L_1, ..., W_0 L_1...L_n`` laid out ``(n + 1, k, 4, 4)`` (the DH
-        frames ``0..n`` of a DH arm)."""
+        frames ``0..n`` of a DH arm).
+        """
         A = self.link_matrices(Q)
         F = np.empty((self.n + 1, Q.shape[0], 4, 4))
         F[0] = self._W0
@@ -451,7 +455,8 @@ class Arm:
 
     def frames(self, Q: Any) -> np.ndarray:
         """All frames ``W_0..W_n`` (a DH arm's frames ``0..n``) and the tool frame:
-        ``(k, n + 2, 4, 4)`` (``(n + 2, 4, 4)`` for one)."""
+        ``(k, n + 2, 4, 4)`` (``(n + 2, 4, 4)`` for one).
+        """
         Q, single = self._batch(Q)
         F = self._frames_nk(Q)
         out = np.concatenate([F, self._end(F)[None]]).transpose(1, 0, 2, 3)
@@ -459,7 +464,8 @@ class Arm:
 
     def axes(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(T, Z, P)`` for a batch: end poses ``(k, 4, 4)``, joint axes ``z_i`` and points
-        ``p_i`` on them ``(k, n, 3)``, in the base (world) frame."""
+        ``p_i`` on them ``(k, n, 3)``, in the base (world) frame.
+        """
         F = self._frames_nk(Q)
         T = self._end(F)
         Fa = F[self._axis_frame]  # (n, k, 4, 4)
@@ -472,7 +478,8 @@ class Arm:
 
     def fk_jacobian(self, Q: Any) -> tuple[np.ndarray, np.ndarray]:
         """End pose and geometric Jacobian ``(k, 6, n)`` (rows: linear velocity of the tool
-        point, then angular velocity, both in the base frame)."""
+        point, then angular velocity, both in the base frame).
+        """
         Qb, single = self._batch(Q)
         T, Z, P = self.axes(Qb)
         J = geometric_jacobian(T[:, :3, 3], Z, P, self.revolute)
@@ -518,7 +525,8 @@ class Arm:
 
     def reach(self) -> float:
         """A bound on the distance from the base to the tool (lengths of the fixed transforms
-        and prismatic strokes)."""
+        and prismatic strokes).
+        """
         total = float(np.linalg.norm(self.chain.fixed[:, :3, 3], axis=1).sum())
         total += float(np.abs(self.chain.offset[self.prismatic]).sum())
         total += float(np.linalg.norm(self.tool[:3, 3])) + float(np.linalg.norm(self.base[:3, 3]))
@@ -546,7 +554,8 @@ def wrap_angle(x: Any) -> np.ndarray:
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Cross product over the last axis (numpy's ``np.cross`` costs several times more for
-    the small arrays of kinematics)."""
+    the small arrays of kinematics).
+    """
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)

@@ -1,5 +1,6 @@
 """The robot catalog: arms described as data in ``problems/data/robots.json``, one source note
-per robot (the PUMA 560 is the paper's Table 4, the general 3R its Table 1)."""
+per robot (the PUMA 560 is the paper's Table 4, the general 3R its Table 1).
+"""
 
 from __future__ import annotations
 
@@ -37,7 +38,8 @@ def robot_entry(name: str) -> dict[str, Any]:
 
 def get_robot(name: str | Arm) -> Arm:
     """An :class:`Arm` from the catalog (an Arm passes through). Arms are read-only and
-    built once per name."""
+    built once per name.
+    """
     if isinstance(name, Arm):
         return name
     if not isinstance(name, str):
@@ -45,14 +47,15 @@ def get_robot(name: str | Arm) -> Arm:
     return _built(name)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _built(name: str) -> Arm:
     return arm_from_dict(robot_entry(name), name=name)
 
 
 def list_robots() -> list[dict[str, Any]]:
     """One row per robot: name, dof, joint kinds, DH convention, title, source (for
-    ``optframe list robots``)."""
+    ``optframe list robots``).
+    """
     rows = []
     for name in robot_names():
         entry = _catalog()[name]

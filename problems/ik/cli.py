@@ -95,7 +95,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _check_plot_path(path: str) -> None:
     """Before solving: a plot goes to a file in an existing folder (matplotlib would write
-    ``DIR.png`` beside a folder given by mistake)."""
+    ``DIR.png`` beside a folder given by mistake).
+    """
     p = Path(path)
     if p.is_dir():
         raise ValueError(f"--plot {path!r} is a directory; give a file such as {str(p / 'arm.png')!r}")

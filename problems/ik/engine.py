@@ -243,7 +243,8 @@ def _pose_error(TS, Td, sw, e):
 @njit(cache=True)
 def _screen_error(K, q, Td, w, TS, Z, P):
     """A Jacobian-free ranking error ``|P_d - p|^2 + w (2 - (tr(R_d^T R) - 1))``, increasing
-    with the angle like ``w phi^2``."""
+    with the angle like ``w phi^2``.
+    """
     _chain(K, q, TS, Z, P, False)
     T = TS[0]
     d2, tr = 0.0, 0.0
@@ -355,7 +356,8 @@ def _lm(K, lim, opt, Td, q, err, work, tol_pos, tol_rot, max_iter, evaluated=Fal
     """The damped least-squares iterations of :func:`_descend` (``evaluated``: ``work`` already
     holds the residual and Jacobian at ``q``; ``active_set``, for the polish: a joint that the
     step would push through its limit is held there and the step re-solved without it, since
-    clipping the full step is no descent for a solution pinned at a limit)."""
+    clipping the full step is no descent for a solution pinned at a limit).
+    """
     lower, upper, periodic = lim[0], lim[1], lim[2]
     T, Z, P, J, e, H, g, dq, qt, Jt, et, err_t = work
     sw = math.sqrt(opt[O_W])
@@ -634,7 +636,8 @@ def _rigid(T):
 class Outcome:
     """What one solve found: the distinct ``solutions`` with their (position m, angle rad)
     ``errors``, and ``best_q``, the lowest-residual point (the closest pose when nothing
-    converged)."""
+    converged).
+    """
 
     solutions: list[np.ndarray] = field(default_factory=list)
     errors: list[tuple[float, float]] = field(default_factory=list)
@@ -652,7 +655,8 @@ class Outcome:
 
 def _kernel_array(a: np.ndarray) -> np.ndarray:
     """A writable C-contiguous float64 array (a read-only one, such as ``Target.T``, is another
-    numba type: a second compilation of every kernel)."""
+    numba type: a second compilation of every kernel).
+    """
     if a.dtype == np.float64 and a.flags.c_contiguous and a.flags.writeable:
         return a
     return np.array(a, dtype=np.float64, order="C")
@@ -660,7 +664,8 @@ def _kernel_array(a: np.ndarray) -> np.ndarray:
 
 def seed_words(seed: SeedLike, k: int) -> np.ndarray:
     """``k`` 64-bit stream seeds: from an integer directly for one solve (cheap), from its
-    ``SeedSequence`` for a batch (one word per target), or drawn from a ``Generator``."""
+    ``SeedSequence`` for a batch (one word per target), or drawn from a ``Generator``.
+    """
     if isinstance(seed, np.random.Generator):
         return seed.integers(0, 2**64, size=k, dtype=np.uint64)
     if k == 1 and isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0:
@@ -762,7 +767,8 @@ class CompiledLM:
               max_starts: int = 400, all_solutions: bool = False, max_solutions: int | None = None,
               max_time: float | None = None, x0: Any = None) -> Outcome:
         """Solve one pose ``Td (4, 4)``: the first solution, or all of them (``all_solutions``:
-        stopped by ``max_solutions``, the saturation rule or ``max_starts``)."""
+        stopped by ``max_solutions``, the saturation rule or ``max_starts``).
+        """
         deadline = math.inf if max_time is None else time.perf_counter() + max_time
         opt = self.options(tol_pos=tol_pos, tol_rot=tol_rot, max_starts=max_starts, all_solutions=all_solutions,
                            max_solutions=max_solutions, deadline=deadline,
@@ -789,7 +795,8 @@ class CompiledLM:
     def solve_many(self, Td: np.ndarray, seed: SeedLike, *, tol_pos: float = 1e-6, tol_rot: float = 1e-6,
                    max_starts: int = 400) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """First solutions of ``Td (k, 4, 4)`` on all numba threads: ``(Q (k, n), errors (k, 2)
-        from the engine (nan where nothing converged), stats (k, 5))``."""
+        from the engine (nan where nothing converged), stats (k, 5))``.
+        """
         k = Td.shape[0]
         opt = self.options(tol_pos=tol_pos, tol_rot=tol_rot, max_starts=max_starts)
         Q, errs, stats = np.empty((k, self.n)), np.empty((k, 2)), np.empty((k, 5))

@@ -48,7 +48,8 @@ TOL_ROT = 1e-6
 @dataclass(frozen=True)
 class PoseError:
     """True errors of a configuration: position (m), orientation angle of ``R_d^T R`` (rad),
-    and whether the joints are inside the limits."""
+    and whether the joints are inside the limits.
+    """
 
     position: float
     rotation: float
@@ -321,7 +322,8 @@ class IKProblem(Problem):
 
     def judge(self, x: np.ndarray, fun: float, atol: float | None = None) -> bool:
         """Success: position error <= tol_pos, angle <= tol_rot, inside the limits (``fun`` and
-        ``atol`` are ignored: a small e is not a solution)."""
+        ``atol`` are ignored: a small e is not a solution).
+        """
         x = np.asarray(x, dtype=float)
         if x.shape != (self.n,) or not np.isfinite(x).all():
             return False

@@ -12,7 +12,8 @@ from .arm import Arm
 
 def plot_solutions(arm: Arm, result: Any, path: str, *, max_panels: int = 16) -> None:
     """Write a PNG with one 3D panel per solution (or the closest pose of a failure): the links
-    as a polyline through the frame origins, the target frame's axes, and the errors."""
+    as a polyline through the frame origins, the target frame's axes, and the errors.
+    """
     import matplotlib
 
     matplotlib.use("Agg")

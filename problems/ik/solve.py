@@ -187,7 +187,8 @@ class IKSolver:
     def _solve_fast(self, T: np.ndarray, seed: SeedLike, t0: float) -> IKResult | None:
         """The default single solve of a pose array in one kernel call (the engine's own
         errors of the configuration, its FK tested against the arm's); None when ``T`` is
-        not an exact rigid transform (then validated, and projected or refused, the slow way)."""
+        not an exact rigid transform (then validated, and projected or refused, the slow way).
+        """
         out = self.engine.first(T, seed, self._opt_first, self._wide)
         n = self.arm.n
         if out[n + 6] == 0.0:
@@ -212,7 +213,8 @@ class IKSolver:
 
     def _solved(self, target: Target, out: Any, t0: float) -> IKResult:
         """The result of a converged single solve, from the engine's own errors of the
-        configuration (its FK is the one the tests check against composed DH matrices)."""
+        configuration (its FK is the one the tests check against composed DH matrices).
+        """
         q = out.solutions[0]
         if self._wide:
             q = canonical(self.arm, q[None, :], self.lower, self.upper)[0]
@@ -231,7 +233,8 @@ class IKSolver:
     def _solve_all(self, target: Target, seed: SeedLike, x0: Any, max_time: float | None,
                    t0: float) -> IKResult:
         """Every distinct solution, stopped by the arm's known count, the saturation rule or
-        the start budget (see :mod:`.engine`)."""
+        the start budget (see :mod:`.engine`).
+        """
         limit = None if self.position_only else self.arm.max_solutions  # (the catalog's count is for full poses)
         engine = self.engine
         if limit is not None and not self.release_limits:
@@ -255,7 +258,8 @@ class IKSolver:
 
     def error_key(self, position: float, rotation: float) -> float:
         """How close a pose is, to rank failed attempts: the position error plus the angle,
-        unless there is no angle tolerance (position-only IK)."""
+        unless there is no angle tolerance (position-only IK).
+        """
         return position + (0.0 if self.position_only else rotation)
 
     def _result(self, target: Target, solutions: list[np.ndarray], q: np.ndarray | None, out: Any, t0: float,
@@ -307,7 +311,8 @@ class IKSolver:
 
 def canonical(arm: Arm, X: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
     """Each revolute angle replaced by its representative in ``[-pi, pi)`` when that is inside
-    ``[lower, upper]`` (e.g. -320 deg becomes 40 deg on a +-360 deg joint)."""
+    ``[lower, upper]`` (e.g. -320 deg becomes 40 deg on a +-360 deg joint).
+    """
     W = arm.wrap(X)
     keep = arm.revolute & (W >= lower) & (W <= upper)
     return np.where(keep, W, X)
@@ -316,7 +321,8 @@ def canonical(arm: Arm, X: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> 
 def into_limits(arm: Arm, q: np.ndarray, lower: np.ndarray, upper: np.ndarray,
                 clip: bool = False) -> np.ndarray | None:
     """``q`` with each revolute angle moved by whole turns into ``[lower, upper]``; None if
-    some joint has no such representative (``clip``: clipped to the limits instead)."""
+    some joint has no such representative (``clip``: clipped to the limits instead).
+    """
     q = np.array(q, dtype=float)
     for i in range(arm.n):
         if lower[i] <= q[i] <= upper[i]:
@@ -341,7 +347,8 @@ def same_solution(arm: Arm, a: np.ndarray, b: np.ndarray, tol: float = DEDUP_TOL
 
 def within_arm_limits(arm: Arm, X: np.ndarray, tol: float = 1e-9) -> np.ndarray:
     """Inside the arm's limits (``tol`` of slack), a revolute joint counting as inside if some
-    ``q + 2 pi k`` is."""
+    ``q + 2 pi k`` is.
+    """
     X = np.atleast_2d(X)
     lo, hi = arm.lower, arm.upper
     direct = (X >= lo - tol) & (X <= hi + tol)
@@ -483,7 +490,8 @@ def solve_ik(
 
 def _solve_analytic(arm: Arm, target: Any, tol_pos: float, tol_rot: float, release_limits: bool) -> IKResult:
     """``method="analytic"``: EAIK's candidates, each judged by the arm's FK (its own
-    least-squares flag is not trusted), moved into the limits unless they are released."""
+    least-squares flag is not trusted), moved into the limits unless they are released.
+    """
     from .analytic import analytic_solutions
 
     t0 = time.perf_counter()
@@ -532,7 +540,8 @@ def check_finite_solutions(arm: Arm, position_only: bool) -> None:
     """Refuse an all-solutions search where the solutions are a continuum: an arm with more
     joints than the task has dimensions (6 for a pose, 3 for a position) reaches a reachable
     target in a self-motion manifold, so "every distinct solution" has no finite answer and
-    any count would only reflect the number of starts."""
+    any count would only reflect the number of starts.
+    """
     task = 3 if position_only else 6
     if arm.n > task:
         what = "position" if position_only else "pose"

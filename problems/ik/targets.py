@@ -110,7 +110,8 @@ def _det3(R: np.ndarray) -> float:
 
 def quaternion_to_rotation(quat: Any, *, max_deviation: float = MAX_DEVIATION) -> tuple[np.ndarray, float]:
     """Rotation matrix of a quaternion ``(w, x, y, z)``; a non-unit one is normalised (with a
-    warning when ``|norm - 1| > 1e-9``; an error when it exceeds ``max_deviation``)."""
+    warning when ``|norm - 1| > 1e-9``; an error when it exceeds ``max_deviation``).
+    """
     q = np.array(quat, dtype=float).reshape(-1)
     if q.shape != (4,):
         raise ShapeError(f"a quaternion has 4 components (w, x, y, z), got {q.size}")
