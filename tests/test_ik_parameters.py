@@ -71,8 +71,8 @@ def test_time_and_budget_must_be_positive(kw):
         solve_ik("puma560", target(), seed=0, method="lm", **kw)
 
 
-@pytest.mark.parametrize("kw", [dict(batch=0), dict(max_iter=0), dict(screen=-1), dict(patience=0), dict(fail_repeat=-1),
-                                dict(tol_pos=-1.0), dict(restarts=0)])
+@pytest.mark.parametrize("kw", [dict(batch=0), dict(max_iter=0), dict(screen=-1), dict(patience=0),
+                                dict(fail_repeat=-1), dict(tol_pos=-1.0), dict(restarts=0)])
 def test_solver_options_must_be_sane(kw):
     with pytest.raises(ValueError, match=next(iter(kw))):
         IKSolver("puma560", **kw)

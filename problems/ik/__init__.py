@@ -23,7 +23,7 @@ import numpy as np
 
 from .arm import Arm, Joint, SerialChain, wrap_angle
 from .catalog import get_robot, list_robots, robot_names
-from .objective import TOL_POS, TOL_ROT, IKProblem, PoseError
+from .objective import TOL_POS, TOL_ROT, IKProblem, OrientationMode, PoseError, PositionMode
 from .solve import IKBatchResult, IKResult, IKSolution, IKSolver, solve_ik, solve_ik_batch
 from .targets import RotationError, RotationProjectionWarning, Target, make_target
 
@@ -40,7 +40,7 @@ def default_joints(arm: Arm) -> np.ndarray:
 
 
 def _problem(arm: Arm, joints: Any = None, pose: Any = None, xyz: Any = None, rot: Any = None, quat: Any = None,
-             release_limits: bool = False, position: str = "squared", orientation: str = "paper",
+             release_limits: bool = False, position: PositionMode = "squared", orientation: OrientationMode = "paper",
              w_rot: float = 1.0, tol_pos: float = TOL_POS, tol_rot: float = TOL_ROT,
              position_only: bool = False) -> IKProblem:
     if joints is None and pose is None and xyz is None:
@@ -52,7 +52,7 @@ def _problem(arm: Arm, joints: Any = None, pose: Any = None, xyz: Any = None, ro
 
 def _factory(robot: str):
     def make(joints: Any = None, pose: Any = None, xyz: Any = None, rot: Any = None, quat: Any = None,
-             release_limits: bool = False, position: str = "squared", orientation: str = "paper",
+             release_limits: bool = False, position: PositionMode = "squared", orientation: OrientationMode = "paper",
              w_rot: float = 1.0, tol_pos: float = TOL_POS, tol_rot: float = TOL_ROT,
              position_only: bool = False) -> IKProblem:
         return _problem(get_robot(robot), joints, pose, xyz, rot, quat, release_limits, position, orientation,
@@ -65,7 +65,7 @@ def _factory(robot: str):
 
 def ik_urdf(file: str, tip: str | None = None, base: str | None = None, continuous_limits: Any = None,
             joints: Any = None, pose: Any = None, xyz: Any = None, rot: Any = None, quat: Any = None,
-            release_limits: bool = False, position: str = "squared", orientation: str = "paper",
+            release_limits: bool = False, position: PositionMode = "squared", orientation: OrientationMode = "paper",
             w_rot: float = 1.0, tol_pos: float = TOL_POS, tol_rot: float = TOL_ROT,
             position_only: bool = False) -> IKProblem:
     """IK problem of the chain ``base`` -> ``tip`` of a URDF file (``ik:urdf(file=..., tip=...)``;
@@ -95,8 +95,8 @@ def _urdf_arm(path: str, stamp: int | None, base: str | None, tip: str | None, c
 FAMILY = {name: _factory(name) for name in robot_names()} | {"urdf": ik_urdf}
 
 __all__ = [
-    "Arm", "FAMILY", "IKBatchResult", "IKProblem", "IKResult", "IKSolution", "IKSolver", "Joint", "PAPER_JOINTS_DEG", "PoseError",
-    "SerialChain",
+    "Arm", "FAMILY", "IKBatchResult", "IKProblem", "IKResult", "IKSolution", "IKSolver", "Joint", "PAPER_JOINTS_DEG",
+    "PoseError", "SerialChain",
     "RotationError", "RotationProjectionWarning", "TOL_POS", "TOL_ROT", "Target", "default_joints", "get_robot",
     "list_robots", "make_target", "robot_names", "solve_ik", "solve_ik_batch", "wrap_angle",
 ]

@@ -30,7 +30,7 @@ def eaik_robot(arm: Arm) -> Any:
     if arm in _robots:
         return _robots[arm]
     try:
-        from eaik.IK_DH import DhRobot  # type: ignore[import-untyped]
+        from eaik.IK_DH import DhRobot
     except ImportError:
         raise ImportError("method='analytic' needs EAIK: pip install 'optframe[ik]'") from None
     if arm.joints is None or arm.convention != "standard" or not arm.revolute.all():

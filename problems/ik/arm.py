@@ -54,7 +54,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, cast
 
 import numpy as np
 
@@ -236,9 +236,10 @@ def dh_chain(joints: Sequence[Joint], convention: Literal["standard", "modified"
         else:                            # A_i = Rx(alpha) Tx(a) . Rz(theta) Tz(d): F_i, then motion
             fixed[i] = _rot_x(ca, sa) @ _trans(x=j.a) @ (_trans(z=dz) if j.revolute else rz)
     return SerialChain(
-        fixed=fixed, axis=np.tile([0.0, 0.0, 1.0], (n, 1)), revolute=[j.revolute for j in joints],
-        offset=[j.theta if j.revolute else j.d for j in joints], lower=[j.lower for j in joints],
-        upper=[j.upper for j in joints], names=[j.name or f"q{i + 1}" for i, j in enumerate(joints)],
+        fixed=fixed, axis=np.tile([0.0, 0.0, 1.0], (n, 1)), revolute=np.array([j.revolute for j in joints]),
+        offset=np.array([j.theta if j.revolute else j.d for j in joints]),
+        lower=np.array([j.lower for j in joints]), upper=np.array([j.upper for j in joints]),
+        names=tuple(j.name or f"q{i + 1}" for i, j in enumerate(joints)),
     )
 
 
@@ -289,7 +290,8 @@ class Arm:
             convention = "standard" if convention is None else convention
             if convention not in ("standard", "modified"):
                 raise ValueError(f"convention must be 'standard' or 'modified', got {convention!r}")
-            chain = dh_chain(joints, convention)
+            # The check above is what narrows the str to the Literal (mypy cannot see it).
+            chain = dh_chain(joints, cast(Literal["standard", "modified"], convention))
             self.joints: tuple[Joint, ...] | None = joints
             # The association of the DH convention itself (see "Evaluation"): L_i = A_i.
             self.motion_first = convention == "standard"
@@ -309,6 +311,8 @@ class Arm:
         self.base = _as_transform(base, f"{name}: base")
         self.tool = _as_transform(tool, f"{name}: tool")
         self.n = chain.n
+        # SerialChain.__post_init__ replaces None limits by arrays.
+        assert chain.lower is not None and chain.upper is not None
         self.revolute = chain.revolute.copy()
         self.prismatic = ~self.revolute
         self.lower = chain.lower.copy()
@@ -348,7 +352,7 @@ class Arm:
         return arm_from_urdf(urdf, base_link=base_link, tip_link=tip_link, **kw)
 
     def to_urdf(self, name: str | None = None) -> str:
-        """This arm as a URDF description (see :func:`.urdf.arm_to_urdf`)."""
+        """The arm as a URDF description (see :func:`.urdf.arm_to_urdf`)."""
         from .urdf import arm_to_urdf
 
         return arm_to_urdf(self, name=name)
@@ -384,8 +388,10 @@ class Arm:
         self._Ms = np.where(rev, Ms, 0.0)[:, None]
         self._Md = np.where(rev, 0.0, Md)[:, None]
         self._M1 = M1[:, None]
-        self._theta0 = np.where(self.revolute, ch.offset, 0.0)[:, None]  # (n, 1)
-        self._d0 = np.where(self.revolute, 0.0, ch.offset)[:, None]
+        offset = ch.offset
+        assert offset is not None  # (filled in by SerialChain.__post_init__)
+        self._theta0 = np.where(self.revolute, offset, 0.0)[:, None]  # (n, 1)
+        self._d0 = np.where(self.revolute, 0.0, offset)[:, None]
         self._rev_idx = np.flatnonzero(self.revolute)
         self._pri_idx = np.flatnonzero(self.prismatic)
         # Frame in which joint i's axis is u_i: W_{i-1} (motion first) or W_i (fixed first).
@@ -527,8 +533,10 @@ class Arm:
         """A bound on the distance from the base to the tool (lengths of the fixed transforms
         and prismatic strokes).
         """
+        offset = self.chain.offset
+        assert offset is not None  # (filled in by SerialChain.__post_init__)
         total = float(np.linalg.norm(self.chain.fixed[:, :3, 3], axis=1).sum())
-        total += float(np.abs(self.chain.offset[self.prismatic]).sum())
+        total += float(np.abs(offset[self.prismatic]).sum())
         total += float(np.linalg.norm(self.tool[:3, 3])) + float(np.linalg.norm(self.base[:3, 3]))
         stroke = np.maximum(np.abs(self.lower), np.abs(self.upper))[self.prismatic]
         return max(total + float(stroke[np.isfinite(stroke)].sum()), 1e-3)

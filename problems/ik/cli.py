@@ -47,7 +47,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--base", metavar="LINK", help="with --urdf: the chain's base link (default: the root link)")
     p.add_argument("--tip", metavar="LINK", help="with --urdf: the chain's tip link (default: the only leaf)")
     p.add_argument("--list", action="store_true", help="list the robots of the catalog and exit")
-    p.add_argument("--pose", type=float, nargs=3, metavar=("X", "Y", "Z"), help="target position (m); the target orientation is the identity unless --rot or --quat is given (or --position-only)")
+    p.add_argument("--pose", type=float, nargs=3, metavar=("X", "Y", "Z"),
+                   help="target position (m); the target orientation is the identity unless --rot or --quat is "
+                        "given (or --position-only)")
     rot = p.add_mutually_exclusive_group()
     rot.add_argument("--rot", type=float, nargs=9, metavar="R", help="target rotation R11 R12 ... R33 (row by row)")
     rot.add_argument("--quat", type=float, nargs=4, metavar=("W", "X", "Y", "Z"),
@@ -134,10 +136,11 @@ def _target(args: argparse.Namespace, arm: Any) -> Any:
 
 
 def result_to_dict(result: IKResult) -> dict[str, Any]:
+    q_deg = result.q_deg  # None exactly when result.q is
     return {
         "robot": result.arm, "success": result.success, "message": result.message, "method": result.method,
         "time_s": result.time, "starts": result.starts,
-        "q_deg": None if result.q is None else result.q_deg.tolist(),
+        "q_deg": None if q_deg is None else q_deg.tolist(),
         "position_error_m": result.position_error, "rotation_error_rad": result.rotation_error,
         "inside_limits": result.inside_limits,
         "solutions": [{"q_deg": s.q_deg.tolist(), "position_error_m": s.position_error,

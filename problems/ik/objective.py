@@ -41,6 +41,10 @@ from .catalog import get_robot
 from .targets import Target, as_target, rotation_angle
 
 #: Default tolerances of the judge: position error (m) and orientation angle (rad).
+#: The objective's position and orientation terms (see the module docstring).
+PositionMode = Literal["squared", "norm"]
+OrientationMode = Literal["paper", "frame"]
+
 TOL_POS = 1e-6
 TOL_ROT = 1e-6
 
@@ -88,8 +92,8 @@ class IKProblem(Problem):
         arm: Arm | str,
         target: Target | Any,
         *,
-        position: Literal["squared", "norm"] = "squared",
-        orientation: Literal["paper", "frame"] = "paper",
+        position: PositionMode = "squared",
+        orientation: OrientationMode = "paper",
         w_rot: float = 1.0,
         release_limits: bool = False,
         tol_pos: float = TOL_POS,
@@ -287,7 +291,7 @@ class IKProblem(Problem):
         """True errors at a point ``(n,)`` (one :class:`PoseError`) or a batch (a list)."""
         Xb, single = self._checked(X)
         pos, rot, inside = self.error_arrays(Xb)
-        out = [PoseError(float(a), float(b), bool(c)) for a, b, c in zip(pos, rot, inside)]
+        out = [PoseError(float(a), float(b), bool(c)) for a, b, c in zip(pos, rot, inside, strict=True)]
         return out[0] if single else out
 
     def error_arrays(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -327,7 +331,9 @@ class IKProblem(Problem):
         x = np.asarray(x, dtype=float)
         if x.shape != (self.n,) or not np.isfinite(x).all():
             return False
-        return self.errors(x).ok(self.tol_pos, self.tol_rot)
+        err = self.errors(x)
+        assert isinstance(err, PoseError)  # x is one point (checked above)
+        return err.ok(self.tol_pos, self.tol_rot)
 
     def describe(self) -> dict[str, Any]:
         d = super().describe()

@@ -30,10 +30,10 @@ def plot_solutions(arm: Arm, result: Any, path: str, *, max_panels: int = 16) ->
     reach = _reach(arm)
     for k, s in enumerate(rows):
         ax = fig.add_subplot(lines, cols, k + 1, projection="3d")
-        O = arm.frames(s.q)[:, :3, 3]
-        ax.plot(O[:, 0], O[:, 1], O[:, 2], "-o", color="tab:blue", lw=2.5, ms=3)
-        ax.scatter(*O[0], color="k", s=30)
-        for axis, colour in zip(range(3), ("r", "g", "b")):
+        origins = arm.frames(s.q)[:, :3, 3]
+        ax.plot(origins[:, 0], origins[:, 1], origins[:, 2], "-o", color="tab:blue", lw=2.5, ms=3)
+        ax.scatter(*origins[0], color="k", s=30)
+        for axis, colour in zip(range(3), ("r", "g", "b"), strict=True):
             tip = Tt[:3, 3] + 0.15 * reach * Tt[:3, axis]
             ax.plot(*np.column_stack([Tt[:3, 3], tip]), color=colour, lw=1.5)
         ax.set_title(f"{k + 1}: pos {s.position_error:.1e} m, rot {s.rotation_error:.1e} rad", fontsize=8)

@@ -24,7 +24,7 @@ from optframe.seeding import SeedLike, make_rng
 from .arm import TWO_PI, Arm, wrap_angle
 from .catalog import get_robot
 from .engine import STALL_RULE, CompiledLM, Outcome
-from .objective import TOL_POS, TOL_ROT, IKProblem
+from .objective import TOL_POS, TOL_ROT, IKProblem, OrientationMode, PoseError, PositionMode
 from .targets import Target, as_target, rotation_angle
 
 #: The default method: the compiled multi-start Levenberg-Marquardt of :mod:`.engine`.
@@ -391,8 +391,8 @@ def solve_ik(
     x0: Any = None,
     max_time: float | None = None,
     max_evals: int = 20_000,
-    orientation: str = "frame",
-    position: str = "squared",
+    orientation: OrientationMode = "frame",
+    position: PositionMode = "squared",
     w_rot: float = 1.0,
     position_only: bool = False,
 ) -> IKResult | IKBatchResult:
@@ -553,7 +553,7 @@ def check_finite_solutions(arm: Arm, position_only: bool) -> None:
 
 def _solve_with_chain(arm: Arm, target: Any, method: str, seed: SeedLike, tol_pos: float, tol_rot: float,
                       restarts: int, all_solutions: bool, release_limits: bool, x0: Any, max_time: float | None,
-                      max_evals: int, orientation: str, position: str, w_rot: float,
+                      max_evals: int, orientation: OrientationMode, position: PositionMode, w_rot: float,
                       position_only: bool) -> IKResult:
     """Run an optframe chain on the IK problem, restarting until success (or ``restarts`` runs)."""
     t0 = time.perf_counter()
@@ -575,6 +575,7 @@ def _solve_with_chain(arm: Arm, target: Any, method: str, seed: SeedLike, tol_po
         res = chain.run(problem, x0=start, seed=rng, stopping=Stopping(max_evals=max_evals, max_time=left))
         stats.add(res)
         err = problem.errors(res.x) if np.all(np.isfinite(res.x)) else None
+        assert err is None or isinstance(err, PoseError)  # res.x is one point
         if err is not None and err.ok(tol_pos, tol_rot):
             if not any(same_solution(arm, res.x, other) for other in found):
                 found.append(res.x.copy())

@@ -203,8 +203,8 @@ def chain_from_urdf(urdf: Any, base_link: str | None = None, tip_link: str | Non
     if not names:
         raise URDFError(f"{label}: no moving joint between base link {base!r} and tip link {tip!r}")
     fixed.append(pending)
-    chain = SerialChain(fixed=np.array(fixed), axis=np.array(axes), revolute=revolute, lower=lower, upper=upper,
-                        names=names)
+    chain = SerialChain(fixed=np.array(fixed), axis=np.array(axes), revolute=np.array(revolute, dtype=bool),
+                        lower=np.array(lower), upper=np.array(upper), names=tuple(names))
     return chain, robot.name or "urdf", base, tip, label
 
 
@@ -273,11 +273,13 @@ def arm_to_urdf(arm: Arm, *, name: str | None = None) -> str:
     ``continuous``; an unlimited prismatic joint cannot be written (URDF requires its limits).
     """
     ch = arm.chain
+    offset = ch.offset
+    assert offset is not None  # (filled in by SerialChain.__post_init__)
     lines = [f'<robot name="{name or arm.name}">', '  <link name="world"/>']
     lines += [f'  <link name="link{i}"/>' for i in range(ch.n + 1)] + ['  <link name="tip"/>', '  <link name="tool"/>']
     lines.append(_fixed_joint("base", "world", "link0", arm.base))
     for i in range(ch.n):
-        theta = ch.offset[i]
+        theta = offset[i]
         motion = np.eye(4)
         u = ch.axis[i]
         if ch.revolute[i]:

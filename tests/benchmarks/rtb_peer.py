@@ -31,6 +31,6 @@ def rtb_robot(arm: Arm):
     robot = rtb.DHRobot(links, name=arm.name, tool=SE3(arm.tool, check=False), base=SE3(arm.base, check=False))
     ets = robot.ets()
     Q = arm.random_configurations(np.random.default_rng(0), 5)
-    for q, T in zip(Q, arm.fk(Q)):
+    for q, T in zip(Q, arm.fk(Q), strict=True):
         np.testing.assert_allclose(ets.fkine(q).A, T, atol=1e-10)  # the same arm, or no comparison
     return ets

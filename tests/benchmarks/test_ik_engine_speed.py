@@ -138,7 +138,7 @@ def test_all_solutions(benchmark, released):
     benchmark.pedantic(run, rounds=1, iterations=1)
     # Every solution: the closed form's (EAIK, each re-checked by FK) when it is installed, else
     # the union of three released searches with other seeds; with limits, those inside them.
-    for i, (T, r) in enumerate(zip(poses, counts)):
+    for i, (T, r) in enumerate(zip(poses, counts, strict=True)):
         ref = reference_solutions(arm, T, i, released)
         assert len(r.solutions) == len(ref), (i, r.message, len(ref))
         for s in r.solutions:
@@ -155,7 +155,7 @@ def test_unreachable(benchmark):
     points = [[2.0, 0.0, 0.0], [0.0, 1.5, 0.5], [0.3, 0.2, -1.8], [1.0, 1.0, 1.0], [0.0, 0.0, 3.0]]
     targets = [make_target(position=p).T for p in points]
     targets += [make_target(position=[r * np.cos(a), r * np.sin(a), 0.3]).T
-                for r, a in zip(np.linspace(1.2, 2.5, 15), np.linspace(0, 6, 15))]
+                for r, a in zip(np.linspace(1.2, 2.5, 15), np.linspace(0, 6, 15), strict=True)]
     times, results = [], []
     rtb_times = []
     solve_ik(arm, targets[0], seed=0)  # kernels loaded once
