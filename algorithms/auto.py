@@ -75,7 +75,8 @@ def plan(n: int, budget: float, *, has_gradient: bool, has_residuals: bool = Fal
     refine = _local(local, has_gradient, has_residuals, smooth)
     explore = _explorer(explorer)
     steps = []
-    cap = max(10 * n, int(local_share * budget))  # no local search may eat the budget (slow on ill-conditioned, noisy f)
+    # no local search may eat the budget (slow on ill-conditioned, noisy f)
+    cap = max(10 * n, int(local_share * budget))
     # the sample that picks each local search's start: 3 n points (at least 20, at most 5 % of
     # the budget); with an analytic gradient a local search costs about as much as a sample, so
     # it starts at once from one uniform point (MLSL's many cheap descents)
@@ -123,7 +124,7 @@ def _importable(module: str) -> bool:
     return importlib.util.find_spec(module) is not None
 
 
-class Auto(CompositeStage):
+class Auto(CompositeStage[AutoParams]):
     """The default method: a portfolio planned from the problem's properties (see :func:`plan`).
 
     Uses the whole budget unless the run's target is reached (then it stops there): a probe
@@ -132,7 +133,6 @@ class Auto(CompositeStage):
     """
 
     name = "auto"
-    Params = AutoParams
     role = "global"
     stochastic = True
     needs_finite_bounds = True
@@ -142,7 +142,8 @@ class Auto(CompositeStage):
         p = self.params
         return plan(problem.n, math.inf if max_evals is None else max_evals, has_gradient=problem.has_gradient,
                     has_residuals=problem.has_residuals, smooth=getattr(problem, "smooth", None),
-                    local=p.local, explorer=p.explorer, probe=p.probe, local_share=p.local_share, sample_per_dim=p.sample)
+                    local=p.local, explorer=p.explorer, probe=p.probe, local_share=p.local_share,
+                    sample_per_dim=p.sample)
 
     def run_in(self, run: RunContext, start: Start,
                rng: np.random.Generator) -> tuple[Outcome | None, list[Result], bool]:

@@ -27,7 +27,7 @@ class AxisScanParams(Params):
     ftol: float = param(1e-12, "stop when a sweep lowers f by <= ftol * max(1, |f|)", low=0)
 
 
-class AxisScan(Algorithm):
+class AxisScan(Algorithm[AxisScanParams]):
     """Axis scan: for each coordinate in turn, a uniform grid across its whole range (one batch),
     the best grid point kept, then a bounded Brent search between its grid neighbours.
 
@@ -44,7 +44,6 @@ class AxisScan(Algorithm):
     """
 
     name = "axis_scan"
-    Params = AxisScanParams
     role = "local"
     stochastic = False
     needs_finite_bounds = True

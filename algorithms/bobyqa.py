@@ -26,7 +26,8 @@ class Bobyqa(LnBobyqa):
     """
 
     name = "bobyqa"
-    Params = BobyqaParams
+    params_type = BobyqaParams
+    params: BobyqaParams  # narrows LnBobyqa's parameters to this stage's own
 
     def _configure(self, opt: Any, ev: Evaluator) -> None:
         super()._configure(opt, ev)

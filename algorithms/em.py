@@ -122,7 +122,8 @@ class EM(Algorithm[EMParams]):
         n = evaluator.n
         m = population(n) if p.m == "auto" else p.m
         if p.max_iter == "auto":
-            known = 0 if start.empty or start.values is None else min(m, len(start.points))
+            points = start.points
+            known = 0 if points is None or len(points) == 0 or start.values is None else min(m, len(points))
             own = iterations(n, m, evaluator.remaining, p.share, ITERATIONS_PER_DIMENSION, first=m - known)
         else:
             own = p.max_iter if p.max_iter is not None else ITERATIONS_PER_DIMENSION * n

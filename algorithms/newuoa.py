@@ -1,4 +1,7 @@
-"""NEWUOA (Powell 2006) with bounds as a local stage after ``>``: NLopt's LN_NEWUOA_BOUND, first step sized to the box."""
+"""NEWUOA (Powell 2006) with bounds as a local stage after ``>``.
+
+NLopt's LN_NEWUOA_BOUND, first step sized to the box.
+"""
 
 from __future__ import annotations
 
@@ -26,7 +29,8 @@ class Newuoa(LnNewuoa):
     """
 
     name = "newuoa"
-    Params = NewuoaParams
+    params_type = NewuoaParams
+    params: NewuoaParams  # narrows LnNewuoa's parameters to this stage's own
 
     def _configure(self, opt: Any, ev: Evaluator) -> None:
         super()._configure(opt, ev)

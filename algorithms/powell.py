@@ -30,7 +30,8 @@ class Powell(ScipyPowell):
     """
 
     name = "powell"
-    Params = PowellParams
+    params_type = PowellParams
+    params: PowellParams  # narrows ScipyPowell's parameters to this stage's own
 
     def _options(self, obj: Projected, stopping: Stopping) -> dict[str, Any]:
         options = super()._options(obj, stopping)

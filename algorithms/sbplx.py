@@ -26,7 +26,8 @@ class Sbplx(LnSbplx):
     """
 
     name = "sbplx"
-    Params = SbplxParams
+    params_type = SbplxParams
+    params: SbplxParams  # narrows LnSbplx's parameters to this stage's own
 
     def _configure(self, opt: Any, ev: Evaluator) -> None:
         super()._configure(opt, ev)

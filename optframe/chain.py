@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from .algorithm import Algorithm, Outcome, Start
+from .algorithm import Algorithm, Outcome, P, Start
 from .basins import DEFAULT_SIGMA, BasinMemory
 from .bounds import require_finite
 from .errors import BudgetExhausted, CallbackStop, RegistryError, SpecError, StopRun, TargetReached, TimeLimitReached
@@ -65,7 +65,8 @@ class StageOptions:
             memory = DEFAULT_SIGMA
         elif memory is False:
             memory = None
-        elif memory is not None and (isinstance(memory, bool) or not isinstance(memory, (int, float)) or not memory > 0):
+        elif memory is not None and (isinstance(memory, bool) or not isinstance(memory, (int, float))
+                                     or not memory > 0):
             raise SpecError(f"{who}: memory must be True, False or a positive sigma, got {memory!r}")
         return cls(None if top is None else int(top), None if budget is None else int(budget),
                    None if memory is None else float(memory))
@@ -98,7 +99,7 @@ class RunContext:
         return self.memories[sigma]
 
 
-class CompositeStage(Algorithm):
+class CompositeStage(Algorithm[P]):
     """A stage that runs stages of its own on the run's evaluator (a restart loop, a portfolio).
 
     Subclasses implement :meth:`run_in`, which returns every stage result it made; the chain
@@ -141,13 +142,13 @@ class Chain:
             tops = list(tops) if tops is not None else [None] * len(stages)
             if len(tops) != len(stages):
                 raise ValueError(f"tops has {len(tops)} entries for {len(stages)} stages")
-            options = [StageOptions.parse(s.name, top=k) for s, k in zip(stages, tops)]
+            options = [StageOptions.parse(s.name, top=k) for s, k in zip(stages, tops, strict=True)]
         elif tops is not None:
             raise ValueError("give tops or options, not both")
         options = list(options)
         if len(options) != len(stages):
             raise ValueError(f"options has {len(options)} entries for {len(stages)} stages")
-        for s, o in zip(stages, options):
+        for s, o in zip(stages, options, strict=True):
             if isinstance(s, CompositeStage) and o != StageOptions():
                 raise SpecError(f"{s.spec}: a composite stage takes no chain options (give a restart its budget "
                                 "in '*(budget=...)')")
@@ -166,7 +167,7 @@ class Chain:
 
     @property
     def spec(self) -> str:
-        return ">".join(_stage_spec(s, o) for s, o in zip(self.stages, self.options))
+        return ">".join(_stage_spec(s, o) for s, o in zip(self.stages, self.options, strict=True))
 
     @property
     def stochastic(self) -> bool:
@@ -267,7 +268,7 @@ def run_items(chain: Chain, run: RunContext, start: Start,
     results: list[Result] = []
     outcome: Outcome | None = None
     stopped = False
-    for algorithm, options in zip(chain.stages, chain.options):
+    for algorithm, options in zip(chain.stages, chain.options, strict=True):
         if isinstance(algorithm, CompositeStage):
             outcome, made, stopped = algorithm.run_in(run, start, rng)
             results.extend(made)
@@ -314,14 +315,12 @@ def _run_stage(algorithm: Algorithm, options: StageOptions, run: RunContext, sta
     memory = None if options.memory is None else run.memory(options.memory)
     with _capped(ev, options.budget) as outer:
         try:
-            given = start
-            if memory is not None:
-                start = _new_starts(start, memory, ev, options.top or 1)
-            if start is None:
+            fresh = start if memory is None else _new_starts(start, memory, ev, options.top or 1)
+            if fresh is None:  # the stage is skipped; its result reports the start it was given
                 outcome = Outcome("converged", "skipped: every start lies within the critical distance of a "
                                                "basin already searched (basin memory)")
-                start = given
             elif options.top is None:
+                start = fresh
                 if memory is not None:
                     ev.begin_scope()
                 try:
@@ -330,6 +329,7 @@ def _run_stage(algorithm: Algorithm, options: StageOptions, run: RunContext, sta
                     if memory is not None:
                         _remember(memory, start, ev)
             else:
+                start = fresh
                 outcome = _multistart(algorithm, options.top, ev, start, rng, stopping, refined, memory)
             reason, detail, stopped = outcome.stop_reason, outcome.message, False
             if ev.stop_signal is not None:  # the plugin swallowed a stop signal: the latched one is the truth
@@ -358,7 +358,7 @@ def _run_stage(algorithm: Algorithm, options: StageOptions, run: RunContext, sta
 def _remember(memory: BasinMemory, start: Start, ev: Evaluator) -> None:
     """Record a local search's start (with its value when known) and its end (the scope's best)."""
     ranked = start.ranked()
-    if not ranked.empty:
+    if ranked.points is not None and len(ranked.points) > 0:
         memory.add(ranked.points[0], None if ranked.values is None else float(ranked.values[0]))
     if ev.scope_x is not None:
         memory.add(ev.scope_x, ev.scope_f)
@@ -369,13 +369,14 @@ def _new_starts(start: Start, memory: BasinMemory, ev: Evaluator, k: int) -> Sta
     remembered basin point; ``None`` when there is none. An empty start stays empty.
     """
     ranked = start.ranked()
-    if ranked.empty:
+    points = ranked.points
+    if points is None or len(points) == 0:
         return start
-    values = [None] * len(ranked.points) if ranked.values is None else ranked.values.tolist()
-    keep = [i for i, (x, f) in enumerate(zip(ranked.points, values)) if memory.is_new(x, ev.nfev, f)][:k]
+    values = [None] * len(points) if ranked.values is None else ranked.values.tolist()
+    keep = [i for i, (x, f) in enumerate(zip(points, values, strict=True)) if memory.is_new(x, ev.nfev, f)][:k]
     if not keep:
         return None
-    return Start(ranked.points[keep], None if ranked.values is None else ranked.values[keep])
+    return Start(points[keep], None if ranked.values is None else ranked.values[keep])
 
 
 class _Refined:
@@ -399,9 +400,11 @@ def _multistart(algorithm: Algorithm, top: int, ev: Evaluator, start: Start, rng
                 stopping: Stopping, refined: _Refined, memory: BasinMemory | None = None) -> Outcome:
     """Run ``algorithm`` from each of the ``top`` best start points; hand over each one's best."""
     ranked = start.ranked()
-    points = [None] if ranked.empty else list(ranked.points[:top])
+    points: list[np.ndarray | None] = [None] if ranked.points is None or len(ranked.points) == 0 \
+        else list(ranked.points[:top])
     values = [None] * len(points) if ranked.values is None else list(ranked.values[:top])
-    for x, f in zip(points, values):
+    # not strict: an empty start with (empty) values gives one None point and no value, as before
+    for x, f in zip(points, values, strict=False):
         ev.begin_scope()
         single = Start() if x is None else Start(x[None, :], None if f is None else np.array([f]))
         if memory is not None and x is not None and refined.reasons and not memory.is_new(x, ev.nfev, f):
@@ -412,11 +415,13 @@ def _multistart(algorithm: Algorithm, top: int, ev: Evaluator, start: Start, rng
             if memory is not None:
                 _remember(memory, single, ev)
         refined.reasons.append(sub.stop_reason)
-        keep_start = ev.scope_x is None or (f is not None and f <= ev.scope_f)
-        if keep_start and x is None:
-            continue  # nothing was evaluated from an empty start: there is no point to hand over
-        refined.points.append(x if keep_start else ev.scope_x)
-        refined.values.append((np.inf if f is None else f) if keep_start else ev.scope_f)
+        scope_x = ev.scope_x
+        if scope_x is not None and not (f is not None and f <= ev.scope_f):  # the run improved on its start
+            refined.points.append(scope_x)
+            refined.values.append(ev.scope_f)
+        elif x is not None:  # the start is kept (from an empty start nothing was evaluated: nothing to hand over)
+            refined.points.append(x)
+            refined.values.append(np.inf if f is None else f)
     ev.begin_scope()
     last = refined.reasons[-1]
     return refined.outcome("converged" if all(r in CONVERGED for r in refined.reasons) else last)

@@ -59,21 +59,22 @@ class RestartParams(Params):
                  "first stage) or best (the best point of the run so far)")
 
 
-class Restart(CompositeStage):
+class Restart(CompositeStage[RestartParams]):
     """A chain (the body) run again and again on the run's evaluator; see the module docstring."""
 
     name = "restart"
-    Params = RestartParams
 
-    def __init__(self, body: Chain, params: Params | None = None, **kwargs: Any):
+    def __init__(self, body: Chain, params: RestartParams | None = None, **kwargs: Any):
         if not isinstance(body, Chain):
             raise TypeError(f"a restart's body must be a Chain, got {type(body).__name__}")
         super().__init__(params, **kwargs)
         self.body = body
         first = body.stages[0]
-        self.role = first.role
-        self.needs_finite_bounds = first.needs_finite_bounds
-        self.stochastic = True
+        # a restart takes its body's role and bounds rule per instance (the ClassVars are the
+        # class defaults); mypy forbids assigning a ClassVar through an instance
+        self.role = first.role  # type: ignore[misc]
+        self.needs_finite_bounds = first.needs_finite_bounds  # type: ignore[misc]
+        self.stochastic = True  # type: ignore[misc]
         p = self.params
         self._grown_at = self._population_stage(p.grow_param) if p.grow > 1 or p.grow_param else None
 

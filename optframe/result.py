@@ -6,7 +6,7 @@ import math
 from collections.abc import Iterator, Mapping
 from collections.abc import Set as AbstractSet
 from dataclasses import asdict, dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, overload
 
 import numpy as np
 
@@ -191,6 +191,10 @@ class Stopping:
         if self.target is not None and not (isinstance(self.target, (int, float)) and math.isfinite(self.target)):
             raise ValueError(f"target must be a finite number, got {self.target!r}")
 
+    @overload
+    def iteration_cap(self, own: int) -> int: ...
+    @overload
+    def iteration_cap(self, own: int | None) -> int | None: ...
     def iteration_cap(self, own: int | None) -> int | None:
         """The effective iteration cap of a stage whose own limit is ``own``."""
         caps = [c for c in (own, self.max_iter) if c is not None]

@@ -21,7 +21,7 @@ from __future__ import annotations
 import ast
 import re
 from dataclasses import dataclass, field
-from typing import Any, Union
+from typing import Any
 
 from .errors import SpecError
 
@@ -58,7 +58,7 @@ class RepeatSpec:
         return f"{unit}*({', '.join(f'{k}={v!r}' for k, v in self.options.items())})"
 
 
-ItemSpec = Union[StageSpec, RepeatSpec]
+ItemSpec = StageSpec | RepeatSpec
 
 
 def split_top_level(text: str, sep: str) -> list[str]:

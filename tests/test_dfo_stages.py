@@ -44,7 +44,8 @@ def test_run_budget_cuts_exactly(name):
 def test_first_step_is_a_fraction_of_the_box(name):
     problem, rec = make_sphere(with_gradient=False)
     x0 = np.array([0.0, 0.0, 0.0])
-    optframe.make_algorithm(f"{name}(step=0.05, maxeval=3)").run(problem, x0=x0, seed=0, stopping=Stopping(max_evals=50))
+    optframe.make_algorithm(f"{name}(step=0.05, maxeval=3)").run(problem, x0=x0, seed=0,
+                                                                  stopping=Stopping(max_evals=50))
     moves = np.abs(rec.all_points[1:] - x0).max(axis=1)
     assert np.allclose(moves, 0.05 * 2.0)  # a twentieth of the range [-1, 1] (NLopt's own start would be tiny)
 

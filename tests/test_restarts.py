@@ -69,7 +69,7 @@ def test_restarts_spend_the_whole_budget_and_every_restart_is_a_stage():
     assert again.fun <= once.fun
     # each restart's trace slice lies in its own evaluation range
     counts = np.cumsum([0] + [s.nfev for s in again.stages])
-    for s, lo, hi in zip(again.stages, counts[:-1], counts[1:]):
+    for s, lo, hi in zip(again.stages, counts[:-1], counts[1:], strict=True):
         assert np.all((s.trace[:, 0] > lo) & (s.trace[:, 0] <= hi))
 
 
@@ -211,8 +211,8 @@ def test_memory_with_top_k_refines_only_new_basins():
     assert local_mem < local_all and r_mem.success
 
 
-@pytest.mark.parametrize("spec", ["(em(max_iter=5)>bfgs(top=3, memory=True))*", "bfgs(memory=4)*(grow_budget=2, budget=30)",
-                                  "em*(grow=2)>ccd(budget=50)"])
+@pytest.mark.parametrize("spec", ["(em(max_iter=5)>bfgs(top=3, memory=True))*",
+                                  "bfgs(memory=4)*(grow_budget=2, budget=30)", "em*(grow=2)>ccd(budget=50)"])
 def test_composites_obey_the_conformance_rules(spec):
     for budget in (7, 300):
         problem, rec = make_sphere(with_gradient=False)

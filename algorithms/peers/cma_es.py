@@ -115,7 +115,7 @@ class _Restarts:
 
     def run(self, x0: np.ndarray) -> Outcome:
         p = self.p
-        popsize0 = maxiter0 = None
+        popsize0, maxiter0 = 0, 0.0  # set by the first run (runs == 0), read only by the later ones
         small_evals, large_evals = 0, 0
         runs, small_runs = 0, 0
         while True:

@@ -140,8 +140,8 @@ class DualAnnealing(ScipyAlgorithm[DualAnnealingParams]):
 
         p, n = self.params, obj.ev.n
         # scipy drops its local-search defaults once minimizer_kwargs is given: restate them.
-        local = {"method": "L-BFGS-B", "bounds": list(zip(obj.lower, obj.upper)),
-                 "options": {"maxiter": min(max(6 * n, 100), 1000)}}
+        local: dict[str, Any] = {"method": "L-BFGS-B", "bounds": list(zip(obj.lower, obj.upper, strict=True)),
+                                 "options": {"maxiter": min(max(6 * n, 100), 1000)}}
         jac = self.separate(obj, p.fd)
         if jac is not None:
             local["jac"] = jac
@@ -195,7 +195,7 @@ class Shgo(ScipyAlgorithm[ShgoParams]):
         if jac is not None:
             local["jac"] = jac
         return shgo(
-            obj.fun, list(zip(obj.lower, obj.upper)), n=p.n, iters=stopping.iteration_cap(p.iters),
+            obj.fun, list(zip(obj.lower, obj.upper, strict=True)), n=p.n, iters=stopping.iteration_cap(p.iters),
             minimizer_kwargs=local, sampling_method=p.sampling_method,
             options={"minimize_every_iter": p.minimize_every_iter},
         )

@@ -53,13 +53,20 @@ class ScipyLocal(ScipyAlgorithm[LP]):
         from scipy.optimize import minimize
 
         x0 = start_point(obj.ev, start)
-        fun, jac = self.fused(obj, self.params.fd) if self.uses_gradient else (obj.fun, None)
+        fun, jac = self.fused(obj, self._fd()) if self.uses_gradient else (obj.fun, None)
         options = self._options(obj, stopping)
         cap = stopping.iteration_cap(self.params.max_iter)
         if cap is not None:
             options["maxiter"] = cap
         return minimize(fun, x0, method=self.method, jac=self._jac(jac), bounds=self.bounds(obj),
                         options=options, callback=self.iterate(obj))
+
+    def _fd(self) -> FdChoice:
+        """The finite-difference choice of a gradient-based stage (``uses_gradient = True``)."""
+        p = self.params
+        if not isinstance(p, GradientLocalParams):
+            raise TypeError(f"{self.name}: uses_gradient needs GradientLocalParams, got {type(p).__name__}")
+        return p.fd
 
     def _options(self, obj: Projected, stopping: Stopping) -> dict[str, Any]:
         return {}
