@@ -7,13 +7,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from optframe.algorithm import Algorithm, Outcome, Start
+from optframe.algorithm import Algorithm, Outcome, Start, start_point
 from optframe.bounds import require_finite
 from optframe.evaluator import Evaluator
 from optframe.params import Params, param
 from optframe.result import Stopping
-
-from .peers._common import start_point
 
 
 @dataclass(frozen=True)
@@ -53,7 +51,7 @@ class AxisScan(Algorithm[AxisScanParams]):
         lower, upper = evaluator.lower, evaluator.upper
         require_finite(lower, upper, self.name)
         n = evaluator.n
-        x = start_point(start, evaluator, self.name)
+        x = start_point(evaluator, start)
         fx = evaluator(x) if start.values is None else float(np.min(start.values))
         grid = p.grid if p.grid is not None else self._grid(evaluator.remaining, n)
         cap = stopping.iteration_cap(p.max_iter) or p.max_iter

@@ -7,12 +7,12 @@ from typing import Any
 
 import numpy as np
 
-from optframe.algorithm import Start
+from optframe.algorithm import Start, start_point
 from optframe.params import param
 from optframe.result import Stopping
 
 from ._dfo import STEP_FRACTION
-from .peers._common import Projected, start_point
+from .peers._common import Projected
 from .peers.scipy_base import ScipyAlgorithm
 from .peers.scipy_local import LocalParams
 
@@ -44,7 +44,7 @@ class Cobyqa(ScipyAlgorithm):
         from scipy.optimize import minimize
 
         p = self.params
-        x0 = start_point(start, obj.ev, self.name)
+        x0 = start_point(obj.ev, start)
         finite = bool(np.all(np.isfinite(obj.lower)) and np.all(np.isfinite(obj.upper)))
         options: dict[str, Any] = {"scale": finite, "initial_tr_radius": 2 * p.step if finite else 1.0,
                                    "final_tr_radius": p.final_radius, "maxfev": p.maxeval or 2**31 - 1}
