@@ -5,23 +5,11 @@ NLopt's LN_NEWUOA_BOUND, first step sized to the box.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any
-
-from optframe.evaluator import Evaluator
-from optframe.params import param
-
-from ._dfo import STEP_FRACTION, initial_step
-from .peers.nlopt_plugins import LnNewuoa, NloptLocalParams
+from ._dfo import BoxSizedStep, BoxStepParams
+from .peers.nlopt_plugins import LnNewuoa
 
 
-@dataclass(frozen=True)
-class NewuoaParams(NloptLocalParams):
-    step: float = param(STEP_FRACTION, "first trust-region radius as a fraction of each variable's range "
-                                       "(used when initial_step is None and the box is finite)", low=0, low_open=True)
-
-
-class Newuoa(LnNewuoa):
+class Newuoa(BoxSizedStep, LnNewuoa):
     """NEWUOA: trust-region method on quadratic models without derivatives (Powell 2006), bounded.
 
     NLopt's LN_NEWUOA_BOUND from the best point handed over; ``maxeval`` caps the stage exactly;
@@ -29,11 +17,5 @@ class Newuoa(LnNewuoa):
     """
 
     name = "newuoa"
-    params_type = NewuoaParams
-    params: NewuoaParams  # narrows LnNewuoa's parameters to this stage's own
-
-    def _configure(self, opt: Any, ev: Evaluator) -> None:
-        super()._configure(opt, ev)
-        dx = initial_step(ev, self.params.step)
-        if self.params.initial_step is None and dx is not None:
-            opt.set_initial_step(dx)
+    params_type = BoxStepParams
+    params: BoxStepParams  # narrows LnNewuoa's parameters to this stage's own
