@@ -85,17 +85,24 @@ def minimize(
     tell a global minimum, and ``stop_reason`` says why the run ended.
     """
     max_evals = _scipy_keywords(options, max_evals)
-    if "args" in options:
-        fun, jac = _with_args(fun, jac, options.pop("args"))
-    vectorized = bool(options.pop("vectorized", False))
-    f_star = options.pop("f_star", None)
-    problem = _problem(fun, bounds, jac, vectorized, f_star)
+    problem = _problem_of_call(fun, bounds, jac, options)
     method_chain = as_chain(method)
     _check_unknown(options, method_chain)
     stopping = Stopping(max_evals=max_evals, **{k: options.pop(k) for k in _STOPPING_OPTIONS if k in options})
     run_options = {k: options.pop(k) for k in _RUN_OPTIONS if k in options}
     chain = _with_parameters(method_chain, options)
     return chain.run(problem, x0=x0, seed=seed, stopping=stopping, callback=callback, **run_options)
+
+
+def _problem_of_call(fun: Any, bounds: Any, jac: Any, options: dict[str, Any]) -> Problem:
+    """The problem of a call, taking scipy's ``args`` and the ``vectorized`` and ``f_star``
+    options out of ``options``.
+    """
+    if "args" in options:
+        fun, jac = _with_args(fun, jac, options.pop("args"))
+    vectorized = bool(options.pop("vectorized", False))
+    f_star = options.pop("f_star", None)
+    return _problem(fun, bounds, jac, vectorized, f_star)
 
 
 def _problem(fun: Any, bounds: Any, jac: Any, vectorized: bool, f_star: Any) -> Problem:

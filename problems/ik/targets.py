@@ -182,19 +182,25 @@ def make_target(
         p = T[:3, 3]
     else:
         p = np.array(position, dtype=float).reshape(-1)
-        if quaternion is not None:
-            R, dev = quaternion_to_rotation(quaternion, max_deviation=max_deviation)
-        elif rotation is not None:
-            rot = np.asarray(rotation, dtype=float)
-            rot = rot.reshape(3, 3) if rot.size == 9 else rot  # 9 numbers: row-major R11..R33
-            R, dev = nearest_rotation(rot, max_deviation=max_deviation)
-        else:
-            R, dev = np.eye(3), 0.0
+        R, dev = _orientation(rotation, quaternion, max_deviation)
     if p.shape != (3,) or not np.isfinite(p).all():
         raise ShapeError(f"position must be 3 finite numbers, got {np.asarray(p).tolist()}")
     T = np.eye(4)
     T[:3, :3], T[:3, 3] = R, p
     return Target(_frozen(T), dev)
+
+
+def _orientation(rotation: Any, quaternion: Any, max_deviation: float) -> tuple[np.ndarray, float]:
+    """The rotation (and its deviation) of a target given by position: from the quaternion,
+    the rotation matrix, or the identity.
+    """
+    if quaternion is not None:
+        return quaternion_to_rotation(quaternion, max_deviation=max_deviation)
+    if rotation is not None:
+        rot = np.asarray(rotation, dtype=float)
+        rot = rot.reshape(3, 3) if rot.size == 9 else rot  # 9 numbers: row-major R11..R33
+        return nearest_rotation(rot, max_deviation=max_deviation)
+    return np.eye(3), 0.0
 
 
 def as_target(target: Any, arm: Arm | None = None) -> Target:
