@@ -5,15 +5,6 @@ This is the one implementation of the default ``solve_ik`` method. The batched n
 Jacobian of :class:`~optframe.problems.ik.arm.Arm` are the public, readable reference for
 arrays of configurations; the kernels here are tested against them (tests/test_ik_engine.py).
 
-The kernels live in three modules by responsibility: :mod:`.engine_kernels` (random stream,
-FK, Jacobian, pose errors), :mod:`.engine_lm` (option layout, one start: the LM step and the
-polish) and :mod:`.engine_search` (the restart driver, the stop rules and the entry kernels);
-this module keeps the Python side (:class:`CompiledLM`) and re-exports the public names.
-numba's on-disk cache checks only the source file of the function it caches, not the files of
-the kernels it calls (numba PRs 8396/9563 were never merged): after editing
-``engine_kernels.py`` or ``engine_lm.py``, delete ``problems/ik/__pycache__/*.nbi`` (or touch
-``engine_search.py`` and ``engine_lm.py``), or a stale compiled caller keeps the old code.
-
 The arm, in arrays
     An :class:`Arm` on the general serial-chain form is handed to the kernels as its
     link-matrix basis (``L_i = cos Mc_i + sin Ms_i + dist Md_i + M1_i``, see arm.py
