@@ -70,55 +70,565 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numba import njit, objmode, prange
 
 from optframe.seeding import SeedLike
-
-# The kernels, split by responsibility; the public ones are re-exported (this module is their path).
-from .engine_kernels import fk_many, jacobian_many
-from .engine_lm import (
-    N_OPTIONS,
-    O_ALL,
-    O_DEADLINE,
-    O_FAIL_REPEAT,
-    O_FAIL_RTOL,
-    O_FLOOR,
-    O_KEEP,
-    O_LAM0,
-    O_LAM_DOWN,
-    O_LAM_UP,
-    O_MAX_ITER,
-    O_MAX_SOL,
-    O_MAX_STARTS,
-    O_MU_MAX,
-    O_PATIENCE,
-    O_POLISH_ITER,
-    O_POLISH_POS,
-    O_POLISH_ROT,
-    O_SCREEN,
-    O_TOL_POS,
-    O_TOL_ROT,
-    O_W,
-    STATIONARY,
-)
-from .engine_search import (
-    BUDGET,
-    COUNT_REACHED,
-    DEDUP_TOL,
-    SATURATED,
-    SOLVED,
-    STALL_RULE,
-    TIMED_OUT,
-    solve_first,
-    solve_many,
-    solve_one,
-)
 
 if TYPE_CHECKING:
     from .arm import Arm
 
-__all__ = ["BUDGET", "COUNT_REACHED", "DEDUP_TOL", "N_OPTIONS", "SATURATED", "SOLVED", "STALL_RULE", "STATIONARY",
-           "TIMED_OUT", "CompiledLM", "Outcome", "fk_many", "jacobian_many", "seed_words", "solve_first",
-           "solve_many", "solve_one"]
+#: An accepted step that lowers E by less than this fraction of it counts as a stall.
+STATIONARY = 1e-10
+#: Joint configurations closer than this (max |wrapped difference|) are one solution.
+DEDUP_TOL = 1e-4
+
+# Option vector layout (floats; the counts are whole numbers stored as floats).
+(O_TOL_POS, O_TOL_ROT, O_W, O_LAM0, O_LAM_DOWN, O_LAM_UP, O_FLOOR, O_MU_MAX, O_MAX_ITER, O_SCREEN, O_KEEP,
+ O_MAX_STARTS, O_POLISH_POS, O_POLISH_ROT, O_FAIL_REPEAT, O_FAIL_RTOL, O_ALL, O_PATIENCE, O_MAX_SOL,
+ O_DEADLINE, O_POLISH_ITER) = range(21)
+N_OPTIONS = 21
+
+# Stop reasons (stats[3]).
+SOLVED, BUDGET, STALL_RULE, SATURATED, COUNT_REACHED, TIMED_OUT = range(6)
+
+
+# ------------------------------------------------------------------------ random numbers
+@njit(cache=True)
+def _next(state: np.ndarray) -> float:
+    """A uniform double in [0, 1) from the splitmix64 stream ``state[0]`` (Steele et al. 2014)."""
+    state[0] += np.uint64(0x9E3779B97F4A7C15)
+    z = state[0]
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    z = z ^ (z >> np.uint64(31))
+    return float(z >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+# ------------------------------------------------------------------------ kinematics
+@njit(cache=True)
+def _chain(K, q, T, Z, P, want_axes):
+    """FK of one configuration: the tool pose into ``T (4, 4)`` and, with ``want_axes``, each
+    joint's world axis ``Z (n, 3)`` and a point on it ``P (n, 3)``.
+
+    ``T`` must hold 16 more entries of scratch after the pose: it is ``(3, 4, 4)``, the pose
+    in ``T[0]`` (allocation-free: this is the hot loop).
+    """
+    W0, Mc, Ms, M1, Md, end, theta0, d0, rev, u, shift = K
+    n = q.shape[0]
+    F, L = T[1], T[2]
+    F[:, :] = W0
+    for i in range(n):
+        if want_axes and shift == 0:
+            _axis(F, u, i, Z, P)
+        if rev[i]:
+            th = q[i] + theta0[i]
+            c, s = math.cos(th), math.sin(th)
+            for a in range(3):  # rigid: the last row is 0 0 0 1
+                for b in range(4):
+                    L[a, b] = c * Mc[i, a, b] + s * Ms[i, a, b] + M1[i, a, b]
+        else:
+            dist = q[i] + d0[i]
+            for a in range(3):
+                for b in range(4):
+                    L[a, b] = dist * Md[i, a, b] + M1[i, a, b]
+        _mul_inplace(F, L)
+        if want_axes and shift == 1:
+            _axis(F, u, i, Z, P)
+    out = T[0]
+    for a in range(3):
+        for b in range(4):
+            out[a, b] = F[a, 0] * end[0, b] + F[a, 1] * end[1, b] + F[a, 2] * end[2, b]
+        out[a, 3] += F[a, 3]
+    out[3, 0] = out[3, 1] = out[3, 2] = 0.0
+    out[3, 3] = 1.0
+
+
+@njit(cache=True)
+def _mul_inplace(F, L):
+    """``F <- F L`` for rigid transforms (rows 0-2; the last rows stay 0 0 0 1)."""
+    for a in range(3):
+        f0, f1, f2, f3 = F[a, 0], F[a, 1], F[a, 2], F[a, 3]
+        for b in range(4):
+            F[a, b] = f0 * L[0, b] + f1 * L[1, b] + f2 * L[2, b]
+        F[a, 3] += f3
+
+
+@njit(cache=True)
+def _axis(F, u, i, Z, P):
+    for a in range(3):
+        Z[i, a] = F[a, 0] * u[i, 0] + F[a, 1] * u[i, 1] + F[a, 2] * u[i, 2]
+        P[i, a] = F[a, 3]
+
+
+@njit(cache=True)
+def _jacobian(rev, T, Z, P, J):
+    """Geometric Jacobian ``(6, n)``: revolute ``[z x (p - p_i); z]``, prismatic ``[z; 0]``."""
+    n = Z.shape[0]
+    for i in range(n):
+        if rev[i]:
+            rx, ry, rz = T[0, 3] - P[i, 0], T[1, 3] - P[i, 1], T[2, 3] - P[i, 2]
+            J[0, i] = Z[i, 1] * rz - Z[i, 2] * ry
+            J[1, i] = Z[i, 2] * rx - Z[i, 0] * rz
+            J[2, i] = Z[i, 0] * ry - Z[i, 1] * rx
+            J[3, i], J[4, i], J[5, i] = Z[i, 0], Z[i, 1], Z[i, 2]
+        else:
+            J[0, i], J[1, i], J[2, i] = Z[i, 0], Z[i, 1], Z[i, 2]
+            J[3, i] = J[4, i] = J[5, i] = 0.0
+
+
+@njit(cache=True)
+def fk_many(K, Q):
+    """Tool poses ``(k, 4, 4)`` of configurations ``Q (k, n)`` (the kernel FK, for tests)."""
+    k, n = Q.shape
+    out = np.empty((k, 4, 4))
+    Z, P, T = np.empty((n, 3)), np.empty((n, 3)), np.zeros((3, 4, 4))
+    for j in range(k):
+        _chain(K, Q[j], T, Z, P, False)
+        out[j] = T[0]
+    return out
+
+
+@njit(cache=True)
+def jacobian_many(K, Q):
+    """Geometric Jacobians ``(k, 6, n)`` of configurations ``Q (k, n)`` (for tests)."""
+    k, n = Q.shape
+    out = np.empty((k, 6, n))
+    Z, P, T = np.empty((n, 3)), np.empty((n, 3)), np.zeros((3, 4, 4))
+    for j in range(k):
+        _chain(K, Q[j], T, Z, P, True)
+        _jacobian(K[8], T[0], Z, P, out[j])
+    return out
+
+
+# ------------------------------------------------------------------------ pose error
+@njit(cache=True)
+def _pose_error(TS, Td, sw, e):
+    """``e = [P_d - p; sw log(R_d R^T)]`` into ``e (6,)``; returns ``(|P_d - p|, angle)``.
+
+    ``l = vee(A - A^T)`` with ``A = R_d R^T`` is ``2 sin(phi) a`` and ``tr A - 1 = 2 cos phi``;
+    near ``phi = pi``, where ``l`` loses the axis, it comes from the symmetric part of ``A``.
+    """
+    A = TS[1]  # scratch (see _chain)
+    T = TS[0]
+    for a in range(3):
+        for b in range(3):
+            A[a, b] = Td[a, 0] * T[b, 0] + Td[a, 1] * T[b, 1] + Td[a, 2] * T[b, 2]
+    lx, ly, lz = A[2, 1] - A[1, 2], A[0, 2] - A[2, 0], A[1, 0] - A[0, 1]
+    c2 = A[0, 0] + A[1, 1] + A[2, 2] - 1.0
+    ln = math.sqrt(lx * lx + ly * ly + lz * lz)
+    angle = math.atan2(ln, c2)
+    if ln > 1e-6 or c2 > 0.0:
+        scale = angle / ln if ln > 1e-300 else 0.5
+        e[3], e[4], e[5] = sw * scale * lx, sw * scale * ly, sw * scale * lz
+    else:  # phi near pi: A + A^T = 2 cos phi I + 2 (1 - cos phi) a a^T
+        j = 0
+        for a in range(1, 3):
+            if A[a, a] > A[j, j]:
+                j = a
+        ax = A[3]
+        for a in range(3):
+            ax[a] = 0.5 * (A[a, j] + A[j, a])
+        ax[j] = A[j, j] - 0.5 * c2
+        nrm = math.sqrt(ax[0] ** 2 + ax[1] ** 2 + ax[2] ** 2)
+        sign = 1.0 if ax[0] * lx + ax[1] * ly + ax[2] * lz >= 0.0 else -1.0
+        for a in range(3):
+            e[3 + a] = sw * sign * angle * ax[a] / nrm
+    pos2 = 0.0
+    for a in range(3):
+        e[a] = Td[a, 3] - T[a, 3]
+        pos2 += e[a] * e[a]
+    return math.sqrt(pos2), angle
+
+
+@njit(cache=True)
+def _screen_error(K, q, Td, w, TS, Z, P):
+    """A Jacobian-free ranking error ``|P_d - p|^2 + w (2 - (tr(R_d^T R) - 1))``, increasing
+    with the angle like ``w phi^2``.
+    """
+    _chain(K, q, TS, Z, P, False)
+    T = TS[0]
+    d2, tr = 0.0, 0.0
+    for a in range(3):
+        d = Td[a, 3] - T[a, 3]
+        d2 += d * d
+        for b in range(3):
+            tr += Td[a, b] * T[a, b]
+    return d2 + w * (3.0 - tr)
+
+
+# ------------------------------------------------------------------------ one start
+@njit(cache=True)
+def _evaluate(K, q, Td, sw, T, Z, P, J, e, out2):
+    """Residual, ``E``, errors and weighted Jacobian at ``q``; returns ``E``."""
+    _chain(K, q, T, Z, P, True)
+    _jacobian(K[8], T[0], Z, P, J)
+    for a in range(3, 6):
+        for i in range(J.shape[1]):
+            J[a, i] *= sw
+    pos, ang = _pose_error(T, Td, sw, e)
+    out2[0], out2[1] = pos, ang
+    E = 0.0
+    for a in range(6):
+        E += e[a] * e[a]
+    return E
+
+
+@njit(cache=True)
+def _step(J, e, mu, H, g, dq):
+    """``dq`` solving ``(J^T J + mu I) dq = J^T e`` by Cholesky; False if not positive definite."""
+    n = J.shape[1]
+    for i in range(n):
+        s = 0.0
+        for a in range(6):
+            s += J[a, i] * e[a]
+        g[i] = s
+        for j in range(i + 1):
+            s = 0.0
+            for a in range(6):
+                s += J[a, i] * J[a, j]
+            H[i, j] = s
+        H[i, i] += mu
+    for i in range(n):  # in place: the lower triangle becomes the Cholesky factor
+        for j in range(i + 1):
+            s = H[i, j]
+            for m in range(j):
+                s -= H[i, m] * H[j, m]
+            if i == j:
+                if s <= 0.0:
+                    return False
+                H[i, i] = math.sqrt(s)
+            else:
+                H[i, j] = s / H[j, j]
+    for i in range(n):
+        s = g[i]
+        for m in range(i):
+            s -= H[i, m] * dq[m]
+        dq[i] = s / H[i, i]
+    for i in range(n - 1, -1, -1):
+        s = dq[i]
+        for m in range(i + 1, n):
+            s -= H[m, i] * dq[m]
+        dq[i] = s / H[i, i]
+    return True
+
+
+@njit(cache=True)
+def _project(q, lower, upper, periodic):
+    for i in range(q.shape[0]):
+        if periodic[i]:
+            q[i] = ((q[i] + math.pi) % (2.0 * math.pi)) - math.pi
+        elif q[i] < lower[i]:
+            q[i] = lower[i]
+        elif q[i] > upper[i]:
+            q[i] = upper[i]
+
+
+@njit(cache=True)
+def _descend(K, lim, opt, Td, q, err, work, tol_pos, tol_rot, max_iter):
+    """Damped least squares from ``q`` (changed in place) until both errors are within
+    ``tol_pos``/``tol_rot``, a stall or ``max_iter`` iterations; a converged start then goes
+    on to the polish tolerances (at most ``O_POLISH_ITER`` more iterations, no further once a
+    step fails to lower ``E``), keeping the point with the lower errors.
+
+    Returns ``(status, E, iterations)``: 0 converged, 1 stalled, 2 out of iterations; ``err``
+    holds the position and angle errors at ``q``.
+    """
+    status, E, it = _lm(K, lim, opt, Td, q, err, work, tol_pos, tol_rot, max_iter)
+    if status != 0:
+        return status, E, it
+    ppos, prot = opt[O_POLISH_POS], opt[O_POLISH_ROT]
+    if err[0] <= ppos and err[1] <= prot:
+        return 0, E, it
+    q0 = work[8].copy()
+    q0[:] = q
+    e0, e1 = err[0], err[1]
+    _, E1, k = _lm(K, lim, opt, Td, q, err, work, ppos, prot, int(opt[O_POLISH_ITER]), True, True)
+    if max(err[0] / ppos, err[1] / prot) > max(e0 / ppos, e1 / prot) or err[0] > tol_pos or err[1] > tol_rot:
+        q[:] = q0  # (E fell, but the errors did not: keep the converged point)
+        err[0], err[1] = e0, e1
+    else:
+        E = E1
+    return 0, E, it + k
+
+
+@njit(cache=True)
+def _lm(K, lim, opt, Td, q, err, work, tol_pos, tol_rot, max_iter, evaluated=False, active_set=False):
+    """The damped least-squares iterations of :func:`_descend` (``evaluated``: ``work`` already
+    holds the residual and Jacobian at ``q``; ``active_set``, for the polish: a joint that the
+    step would push through its limit is held there and the step re-solved without it, since
+    clipping the full step is no descent for a solution pinned at a limit).
+    """
+    lower, upper, periodic = lim[0], lim[1], lim[2]
+    T, Z, P, J, e, H, g, dq, qt, Jt, et, err_t = work
+    sw = math.sqrt(opt[O_W])
+    lam, lam_down, lam_up = opt[O_LAM0], opt[O_LAM_DOWN], opt[O_LAM_UP]
+    floor, mu_max = opt[O_FLOOR], opt[O_MU_MAX]
+    n = q.shape[0]
+    if evaluated:
+        E = 0.0
+        for a in range(6):
+            E += e[a] * e[a]
+        it = 0
+    else:
+        E = _evaluate(K, q, Td, sw, T, Z, P, J, e, err)
+        it = 1
+    while True:
+        if err[0] <= tol_pos and err[1] <= tol_rot:
+            return 0, E, it
+        if it >= max_iter:
+            return 2, E, it
+        mu = lam * (E + floor)
+        if mu > mu_max or not _step(J, e, mu, H, g, dq):
+            return 1, E, it
+        for i in range(n):
+            qt[i] = q[i] + dq[i]
+        if active_set:
+            held = False
+            for i in range(n):
+                if not periodic[i] and (qt[i] < lower[i] or qt[i] > upper[i]):
+                    held = True
+                    for a in range(6):
+                        Jt[a, i] = 0.0  # (Jt is scratch until the trial point is evaluated)
+                    continue
+                for a in range(6):
+                    Jt[a, i] = J[a, i]
+            if held and _step(Jt, e, mu, H, g, dq):
+                for i in range(n):
+                    qt[i] = q[i] + dq[i]
+        _project(qt, lower, upper, periodic)
+        Et = _evaluate(K, qt, Td, sw, T, Z, P, Jt, et, err_t)
+        it += 1
+        if Et < E:
+            stationary = E - Et <= STATIONARY * E
+            q[:] = qt
+            J[:, :] = Jt
+            e[:] = et
+            err[0], err[1] = err_t[0], err_t[1]
+            E = Et
+            lam *= lam_down
+            if stationary and not (err[0] <= tol_pos and err[1] <= tol_rot):
+                return 1, E, it
+        else:
+            lam *= lam_up
+
+
+@njit(cache=True)
+def _same(a, b, rev):
+    for i in range(a.shape[0]):
+        d = a[i] - b[i]
+        if rev[i]:
+            d = ((d + math.pi) % (2.0 * math.pi)) - math.pi
+        if abs(d) > DEDUP_TOL:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _now():
+    with objmode(t="float64"):
+        t = _perf_counter()
+    return t
+
+
+def _perf_counter() -> float:
+    return time.perf_counter()
+
+
+# ------------------------------------------------------------------------ one target
+@njit(cache=True)
+def _solve_one(K, lim, opt, Td, seed, x0, sols, sol_err, best_q, stats):
+    """A multi-start solve of one target (see the module docstring).
+
+    ``x0`` (n,) is a first start when finite. Solutions go to ``sols (m, n)`` with their
+    errors in ``sol_err (m, 2)``; ``best_q`` gets the lowest-residual point (the closest pose
+    when nothing converged). ``stats``: solutions, starts, iterations, stop reason, lowest E.
+    """
+    lower, upper, periodic, slo, sspan = lim
+    n = x0.shape[0]
+    tol_pos, tol_rot, w = opt[O_TOL_POS], opt[O_TOL_ROT], opt[O_W]
+    max_iter, screen, keep = int(opt[O_MAX_ITER]), int(opt[O_SCREEN]), int(opt[O_KEEP])
+    max_starts, fail_repeat, fail_rtol = int(opt[O_MAX_STARTS]), int(opt[O_FAIL_REPEAT]), opt[O_FAIL_RTOL]
+    find_all, patience, max_sol = opt[O_ALL] > 0, int(opt[O_PATIENCE]), int(opt[O_MAX_SOL])
+    deadline = opt[O_DEADLINE]
+    timed = deadline < np.inf
+    rev = K[8]
+    work = (np.zeros((3, 4, 4)), np.empty((n, 3)), np.empty((n, 3)), np.empty((6, n)), np.empty(6),
+            np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty((6, n)), np.empty(6), np.empty(2))
+    T, Z, P = work[0], work[1], work[2]
+    state = np.empty(1, dtype=np.uint64)
+    state[0] = seed
+    group = max(screen, keep)
+    cand = np.empty((group, n))
+    score = np.empty(group)
+    order = np.arange(group)
+    q = np.empty(n)
+    err = np.empty(2)
+    n_sol, starts, iters, reason = 0, 0, 0, BUDGET
+    best_E = np.inf
+    stall_E, stall_count = np.inf, 0
+    since_new = 0
+    use_x0 = np.isfinite(x0).all()
+    while starts < max_starts:
+        # A group of starts: the best `keep` of `screen` uniform samples (or `keep` uniform ones).
+        for j in range(group):
+            for i in range(n):
+                cand[j, i] = slo[i] + _next(state) * sspan[i]
+        m = keep
+        if screen > 0:
+            for j in range(group):
+                score[j] = _screen_error(K, cand[j], Td, w, T, Z, P)
+            order = np.argsort(score)
+        for r in range(m):
+            if starts >= max_starts:
+                break
+            if use_x0:
+                q[:] = x0
+                use_x0 = False
+            else:
+                q[:] = cand[order[r]]
+            _project(q, lower, upper, periodic)
+            starts += 1
+            status, E, k = _descend(K, lim, opt, Td, q, err, work, tol_pos, tol_rot, max_iter)
+            iters += k
+            if E < best_E:
+                best_E = E
+                best_q[:] = q
+            if status == 0:
+                new = True
+                for s in range(n_sol):
+                    if _same(q, sols[s], rev):
+                        new = False
+                        break
+                if new and n_sol < sols.shape[0]:
+                    sols[n_sol] = q
+                    sol_err[n_sol, 0], sol_err[n_sol, 1] = err[0], err[1]
+                    n_sol += 1
+                    since_new = 0
+                else:
+                    since_new += 1
+                if not find_all:
+                    reason = SOLVED
+                    break
+                if max_sol > 0 and n_sol >= max_sol:
+                    reason = COUNT_REACHED
+                    break
+            elif n_sol > 0:
+                since_new += 1  # (the saturation rule counts every start after the last new solution)
+            elif fail_repeat > 0:
+                # The stall rule: failed starts ending again and again at the lowest residual.
+                if E < stall_E * (1.0 - fail_rtol):
+                    stall_E, stall_count = E, 1
+                elif E <= stall_E * (1.0 + fail_rtol):
+                    stall_count += 1
+                if stall_count >= fail_repeat:
+                    reason = STALL_RULE
+                    break
+            if find_all and n_sol > 0 and since_new >= patience:
+                reason = SATURATED
+                break
+            if timed and _now() > deadline:
+                reason = TIMED_OUT
+                break
+        if reason != BUDGET:
+            break
+    stats[0], stats[1], stats[2], stats[3] = n_sol, starts, iters, reason
+    stats[4] = best_E
+
+
+@njit(cache=True, parallel=True)
+def solve_many(K, lim, opt, Td, seeds, X0, Q, status, stats):
+    """First solutions of ``k`` targets ``Td (k, 4, 4)``, one thread per target (``prange``).
+
+    ``Q (k, n)`` gets each target's solution (or closest pose), ``status (k, 2)`` its
+    position and angle errors, ``stats (k, 5)`` as in :func:`_solve_one`.
+    """
+    k = Td.shape[0]
+    n = X0.shape[1]
+    for j in prange(k):
+        sols = np.empty((1, n))
+        sol_err = np.empty((1, 2))
+        best = np.empty(n)
+        st = np.empty(5)
+        _solve_one(K, lim, opt, Td[j], seeds[j], X0[j], sols, sol_err, best, st)
+        if st[0] > 0:
+            Q[j] = sols[0]
+            status[j, 0], status[j, 1] = sol_err[0, 0], sol_err[0, 1]
+        else:
+            Q[j] = best
+            status[j, 0] = status[j, 1] = np.nan
+        stats[j] = st
+
+
+@njit(cache=True)
+def solve_one(K, lim, opt, Td, seed, x0, max_solutions):
+    """One target, on the calling thread: ``(solutions (s, n), errors (s, 2), best_q, stats)``."""
+    n = x0.shape[0]
+    sols = np.empty((max_solutions, n))
+    sol_err = np.empty((max_solutions, 2))
+    best = np.empty(n)
+    st = np.empty(5)
+    _solve_one(K, lim, opt, Td, seed, x0, sols, sol_err, best, st)
+    s = int(st[0])
+    return sols[:s].copy(), sol_err[:s].copy(), best, st
+
+
+@njit(cache=True)
+def solve_first(K, lim, opt, Td, seed, canon):
+    """The default single solve in one call (the per-call cost is the floor here).
+
+    Returns ``(n + 7,)``: the solution (or closest pose) with revolute angles replaced by
+    their ``[-pi, pi)`` representative where ``canon`` and that is inside the limits, then its
+    position and angle errors (nan if nothing converged), starts, iterations, stop reason,
+    inside the limits (1/0), and 1 if ``Td`` was a rigid transform to 1e-12 (else 0 and no
+    solve: the caller validates it the slow way).
+    """
+    lower, upper = lim[0], lim[1]
+    rev = K[8]
+    n = lower.shape[0]
+    out = np.full(n + 7, np.nan)
+    if not _rigid(Td):
+        out[n + 6] = 0.0
+        return out
+    out[n + 6] = 1.0
+    sols = np.empty((1, n))
+    sol_err = np.empty((1, 2))
+    best = np.empty(n)
+    st = np.empty(5)
+    _solve_one(K, lim, opt, Td, seed, np.full(n, np.nan), sols, sol_err, best, st)
+    q = out[:n]
+    if st[0] > 0:
+        q[:] = sols[0]
+        out[n], out[n + 1] = sol_err[0, 0], sol_err[0, 1]
+    else:
+        q[:] = best
+    inside = 1.0
+    for i in range(n):
+        if canon and rev[i]:
+            w = ((q[i] + math.pi) % (2.0 * math.pi)) - math.pi
+            if lower[i] <= w <= upper[i]:
+                q[i] = w
+        if not (lower[i] <= q[i] <= upper[i]):
+            inside = 0.0
+    out[n + 2], out[n + 3], out[n + 4], out[n + 5] = st[1], st[2], st[3], inside
+    return out
+
+
+@njit(cache=True)
+def _rigid(T):
+    for a in range(4):
+        for b in range(4):
+            if not np.isfinite(T[a, b]):
+                return False
+    if T[3, 0] != 0.0 or T[3, 1] != 0.0 or T[3, 2] != 0.0 or T[3, 3] != 1.0:
+        return False
+    for a in range(3):
+        for b in range(3):
+            d = T[0, a] * T[0, b] + T[1, a] * T[1, b] + T[2, a] * T[2, b] - (1.0 if a == b else 0.0)
+            if abs(d) > 1e-12:
+                return False
+    det = (T[0, 0] * (T[1, 1] * T[2, 2] - T[1, 2] * T[2, 1]) - T[0, 1] * (T[1, 0] * T[2, 2] - T[1, 2] * T[2, 0])
+           + T[0, 2] * (T[1, 0] * T[2, 1] - T[1, 1] * T[2, 0]))
+    return det > 0.0
 
 
 # ------------------------------------------------------------------------ the Python side
