@@ -21,6 +21,7 @@ makes is one entry of ``Result.stages``.
 
 from __future__ import annotations
 
+import abc
 import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
@@ -115,10 +116,10 @@ class CompositeStage(Algorithm[P]):
             raise signal
         return outcome if outcome is not None else Outcome(results[-1].stop_reason if results else "converged")
 
+    @abc.abstractmethod
     def run_in(self, run: RunContext, start: Start,
                rng: np.random.Generator) -> tuple[Outcome | None, list[Result], bool]:
         """Run on ``run.evaluator`` from ``start``; return (outcome, stage results, stopped)."""
-        raise NotImplementedError
 
 
 class Chain:
