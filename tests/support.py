@@ -52,3 +52,21 @@ def make_sphere(with_gradient: bool = True) -> tuple[optframe.Problem, Recorder]
         name="shifted_sphere", f_star=0.0, x_star=SHIFT,
     )
     return problem, rec
+
+
+def random_serial_chain(seed: int = 7, n: int = 5):
+    """A general serial chain with nothing special about it: random fixed transforms, random unit
+    axes, revolute and prismatic joints, offsets and limits (no base or tool)."""
+    from optframe.problems.ik import SerialChain
+
+    rng = np.random.default_rng(seed)
+    fixed = np.array([np.eye(4)] * (n + 1))
+    for T in fixed:
+        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        T[:3, :3] = q * np.sign(np.linalg.det(q))
+        T[:3, 3] = rng.normal(size=3)
+    axis = rng.normal(size=(n, 3))
+    axis /= np.linalg.norm(axis, axis=1)[:, None]
+    revolute = [True, False, True, True, False][:n]
+    return SerialChain(fixed=fixed, axis=axis, revolute=revolute, offset=rng.normal(size=n),
+                       lower=-np.ones(n), upper=np.ones(n))

@@ -11,7 +11,6 @@ import pytest
 
 from optframe.problems.ik import (
     Arm,
-    SerialChain,
     get_robot,
     make_target,
     robot_names,
@@ -22,21 +21,13 @@ from optframe.problems.ik.arm import wrap_angle
 from optframe.problems.ik.engine import STALL_RULE, CompiledLM, fk_many, jacobian_many
 from optframe.problems.ik.paper import PUMA_JOINTS_DEG
 
+from support import random_serial_chain
+
 
 def general_arm(seed: int = 7) -> Arm:
     """5 joints (revolute and prismatic) about random axes, random fixed transforms, offsets,
     limits, a base and a tool: the general form with nothing special about it."""
-    rng = np.random.default_rng(seed)
-    n = 5
-    fixed = np.array([np.eye(4)] * (n + 1))
-    for T in fixed:
-        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
-        T[:3, :3] = q * np.sign(np.linalg.det(q))
-        T[:3, 3] = rng.normal(size=3)
-    axis = rng.normal(size=(n, 3))
-    axis /= np.linalg.norm(axis, axis=1)[:, None]
-    chain = SerialChain(fixed=fixed, axis=axis, revolute=[True, False, True, True, False],
-                        offset=rng.normal(size=n), lower=-np.ones(n), upper=np.ones(n))
+    chain = random_serial_chain(seed)
     base, tool = np.eye(4), np.eye(4)
     base[:3, 3], tool[:3, 3] = [0.1, -0.2, 0.3], [0.0, 0.05, 0.12]
     return Arm.from_chain(chain, base=base, tool=tool, name="general5")

@@ -10,6 +10,8 @@ import pytest
 from optframe.problems.ik import Arm, Joint, get_robot, list_robots, robot_names
 from optframe.problems.ik.arm import wrap_angle
 
+from support import random_serial_chain
+
 ROBOTS = robot_names()
 H = 1e-6
 
@@ -210,19 +212,8 @@ def test_dh_arms_are_the_general_form(name):
 
 
 def test_general_chain_with_offsets_and_prismatic_axes_against_composition():
-    rng = np.random.default_rng(7)
-    n = 5
-    fixed = np.array([np.eye(4)] * (n + 1))
-    for T in fixed:
-        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
-        T[:3, :3] = q * np.sign(np.linalg.det(q))
-        T[:3, 3] = rng.normal(size=3)
-    axis = rng.normal(size=(n, 3))
-    axis /= np.linalg.norm(axis, axis=1)[:, None]
-    from optframe.problems.ik import SerialChain
-
-    chain = SerialChain(fixed=fixed, axis=axis, revolute=[True, False, True, True, False],
-                        offset=rng.normal(size=n), lower=-np.ones(n), upper=np.ones(n))
+    chain = random_serial_chain(7)
+    fixed, axis, n = chain.fixed, chain.axis, len(chain.axis)
     arm = Arm.from_chain(chain)
     Q = configurations(arm, 20)
     for q, T in zip(Q, arm.fk(Q), strict=True):
