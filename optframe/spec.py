@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import ast
 import re
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -61,26 +62,33 @@ class RepeatSpec:
 ItemSpec = StageSpec | RepeatSpec
 
 
-def split_top_level(text: str, sep: str) -> list[str]:
-    """Split ``text`` at ``sep`` outside parentheses, brackets and quotes."""
-    parts, depth, quote, start = [], 0, "", 0
+def _unquoted(text: str) -> Iterator[tuple[int, str, int]]:
+    """``(index, character, bracket depth after it)`` for every character outside quotes; an
+    unterminated string is an error once the text is read.
+    """
+    depth, quote = 0, ""
     for i, ch in enumerate(text):
         if quote:
-            if ch == quote:
-                quote = ""
+            quote = "" if ch == quote else quote
         elif ch in "'\"":
             quote = ch
-        elif ch in "([":
-            depth += 1
-        elif ch in ")]":
-            depth -= 1
-            if depth < 0:
-                raise SpecError(f"unbalanced ')' at position {i} in {text!r}")
-        elif ch == sep and depth == 0:
-            parts.append(text[start:i])
-            start = i + 1
+        else:
+            depth += (ch in "([") - (ch in ")]")
+            yield i, ch, depth
     if quote:
         raise SpecError(f"unterminated string in {text!r}")
+
+
+def split_top_level(text: str, sep: str) -> list[str]:
+    """Split ``text`` at ``sep`` outside parentheses, brackets and quotes."""
+    parts: list[str] = []
+    start = depth = 0
+    for i, ch, depth in _unquoted(text):
+        if depth < 0:
+            raise SpecError(f"unbalanced ')' at position {i} in {text!r}")
+        if ch == sep and depth == 0:
+            parts.append(text[start:i])
+            start = i + 1
     if depth:
         raise SpecError(f"unbalanced '(' in {text!r}")
     parts.append(text[start:])
@@ -136,19 +144,9 @@ def _parse_item(text: str, whole: str) -> list[ItemSpec]:
 
 def _closing(text: str) -> int:
     """Index of the parenthesis that closes the one at ``text[0]`` (quotes respected)."""
-    depth, quote = 0, ""
-    for i, ch in enumerate(text):
-        if quote:
-            if ch == quote:
-                quote = ""
-        elif ch in "'\"":
-            quote = ch
-        elif ch in "([":
-            depth += 1
-        elif ch in ")]":
-            depth -= 1
-            if depth == 0:
-                return i
+    for i, ch, depth in _unquoted(text):
+        if ch in ")]" and depth == 0:
+            return i
     return -1
 
 
