@@ -1,10 +1,12 @@
-"""CMA-ES written for numpy: optframe's own covariance matrix adaptation evolution strategy.
+"""optframe's own covariance matrix adaptation evolution strategy (CMA-ES).
 
 A transcription of Hansen, "The CMA Evolution Strategy: A Tutorial", arXiv:1604.00772 (2016),
 equation numbers below are that text's. Written because pycma's per-generation bookkeeping
 (``ask``/``tell``) costs more per evaluation than a cheap objective (the overhead target of
-issue 12); here a generation is a handful of vectorised numpy calls on pre-allocated arrays
-and one ``evaluator.batch`` call.
+issue 12). A generation is one draw of ``z ~ N(0, I)`` from the run's generator, four compiled
+kernels on pre-allocated arrays (:mod:`optframe.algorithms._cmaes_kernels`: sampling and
+repair, ranking, the updates, the eigendecomposition and the coordinate tests; about 30 us at
+n = 10 where numpy calls cost about 100 us) and one ``evaluator.batch`` call.
 
 The strategy (``(mu/mu_w, lambda)``-CMA-ES; by default with positive recombination weights
 only, ``active=True`` adds the tutorial's negative weights for the worst steps)
@@ -63,6 +65,7 @@ from statistics import median
 import numpy as np
 
 from optframe.algorithm import Algorithm, Outcome, Start, start_point
+from optframe.algorithms import _cmaes_kernels as kernels
 from optframe.evaluator import Evaluator
 from optframe.params import Params, param
 from optframe.result import Stopping
@@ -97,7 +100,7 @@ class CMAESParams(Params):
 
 
 class CMAES(Algorithm[CMAESParams]):
-    """CMA-ES after Hansen's tutorial (2016), lean and vectorised; one batch per generation.
+    """CMA-ES after Hansen's tutorial (2016), with compiled bookkeeping; one batch per generation.
 
     No restarts of its own: write ``cmaes*(grow=2)`` for IPOP-CMA-ES (the population doubles at
     every restart, see :mod:`optframe.restart`). See the module docstring for the update
@@ -146,19 +149,17 @@ class _Strategy:
         self.BD = np.eye(n)  # B diag(D): y = BD z (Eq. 39)
         self.invsqrtC = np.eye(n)  # C^{-1/2} = B D^{-1} B^T (Eq. 43)
         self.dmax, self.condition = 1.0, 1.0
+        self.upper = ev.upper.astype(float)
         self.Y = np.empty((lam, n))
-        # the k ranked steps used by Eq. 47 (mu, or all lambda when active) and p_c, as one product
+        self.d2 = np.empty(lam)
+        self.hsig_limit = (1.4 + 2 / (n + 1)) * self.chi_n  # h_sigma's threshold (Table 1's footnote)
+        # the weights of Eq. 47's k ranked steps (mu, or all lambda when active) and of p_c
         k = self.k = lam if p.active else mu
-        self.M = np.empty((k + 1, n))
-        self.Mw = np.empty((k + 1, n))
         self.mw = np.empty(k + 1)  # their weights c_mu w_i (w°_i for the negative ones, Eq. 46) and c_1
         self.mw[:mu] = self.cmu * self.w
         self.mw[k] = self.c1
         self.w_neg = self._negative_weights() if p.active else np.empty(0)
         self.w_sum = 1.0 + float(self.w_neg.sum())  # sum of all w_j in Eq. 47's first factor
-        self.Zc = np.empty((lam, n))
-        self.Zp = np.empty((lam, n))
-        self.X = np.empty((lam, n))
         self.generation = 0
         self.eigen_at = 0
         self.best_x: np.ndarray | None = None
@@ -184,28 +185,15 @@ class _Strategy:
 
     def _generation(self) -> tuple[np.ndarray, np.ndarray]:
         """Sample (Eqs. 38-40), repair onto the cube, evaluate, rank with the distance penalty."""
-        Y, Zc, Zp, X = self.Y, self.Zc, self.Zp, self.X
-        np.matmul(self.rng.standard_normal((self.lam, self.n)), self.BD.T, out=Y)  # Eqs. 38-39
-        np.multiply(Y, self.sigma, out=Zc)
-        Zc += self.mean  # Eq. 40
-        np.minimum(Zc, 1.0, out=Zp)  # the repair: projection onto the cube (half np.clip's cost)
-        np.maximum(Zp, 0.0, out=Zp)
-        np.multiply(Zp, self.width, out=X)
-        X += self.lower
-        np.minimum(X, self.ev.upper, out=X)  # rounding of lower + 1 * width
+        X = np.empty((self.lam, self.n))  # a fresh array: the last generation is handed over
+        repaired = kernels.sample(self.rng.standard_normal((self.lam, self.n)), self.BD, self.sigma, self.mean,
+                                  self.width, self.lower, self.upper, self.Y, X, self.d2)
         f = self.ev.batch(X)
-        self.last = (X.copy(), f)
-        i = int(np.argmin(f))
+        self.last = (X, f)
+        i = int(f.argmin())
         if f[i] < self.best_f:
             self.best_x, self.best_f = X[i].copy(), float(f[i])
-        Zp -= Zc
-        d2 = np.einsum("ij,ij->i", Zp, Zp)  # squared distance to the repair
-        if d2.any():
-            finite = f[np.isfinite(f)]
-            spread = float(finite.max() - finite.min()) if finite.size else 0.0
-            ranked = f + (spread / (self.sigma * self.sigma)) * d2
-            return f, np.lexsort((d2, ranked))
-        return f, np.argsort(f, kind="stable")
+        return f, kernels.rank(f, self.d2, self.sigma, repaired)
 
     def _negative_weights(self) -> np.ndarray:
         """Active CMA's weights of the lambda - mu worst steps (Eq. 53)."""
@@ -221,49 +209,19 @@ class _Strategy:
 
     def _update(self, order: np.ndarray) -> None:
         """Mean, step size and covariance from the ranked steps (Eqs. 41-47)."""
-        mu, k, M = self.mu, self.k, self.M
-        np.take(self.Y, order[:k], axis=0, out=M[:k])
-        ys = M[:mu]
-        yw = self.w @ ys
-        self.mean += self.sigma * yw  # Eq. 41, c_m = 1
-        cs = self.cs
-        self.ps *= 1 - cs
-        self.ps += self.ps_factor * (self.invsqrtC @ yw)  # Eq. 43
-        norm_ps = math.sqrt(float(self.ps @ self.ps))
+        cs, cc = self.cs, self.cc
+        hsig_norm = math.sqrt(1 - (1 - cs) ** (2 * (self.generation + 1)))
+        norm_ps, hsig = kernels.update_mean_and_paths(self.Y, order, self.w, self.mean, self.ps, self.pc,
+                                                      self.invsqrtC, self.sigma, cs, self.ps_factor, cc,
+                                                      self.pc_factor, hsig_norm, self.hsig_limit)
         self.sigma *= math.exp(cs / self.ds * (norm_ps / self.chi_n - 1))  # Eq. 44
-        # h_sigma: stall the p_c update while ||p_sigma|| is large (Table 1's footnote)
-        hsig = norm_ps / math.sqrt(1 - (1 - cs) ** (2 * (self.generation + 1))) < (1.4 + 2 / (self.n + 1)) * self.chi_n
-        self.pc *= 1 - self.cc
-        if hsig:
-            self.pc += self.pc_factor * yw  # Eq. 45
-        c1, cmu = self.c1, self.cmu
-        delta = 0.0 if hsig else self.cc * (2 - self.cc)  # delta(h_sigma), the footnote of Eq. 47
-        C = self.C
-        C *= 1 + c1 * delta - c1 - cmu * self.w_sum  # Eq. 47 (sum w = 1 without active weights)
-        # rank one c_1 p_c p_c^T and rank mu c_mu sum w°_i y_i y_i^T as one product M^T diag(mw) M
-        if k > mu:  # Eq. 46: a negative weight times n / ||C^{-1/2} y_i||^2
-            V = M[mu:k] @ self.invsqrtC
-            self.mw[mu:k] = (cmu * self.n) * self.w_neg / np.maximum(np.einsum("ij,ij->i", V, V), 1e-300)
-        M[k] = self.pc
-        np.multiply(M, self.mw[:, None], out=self.Mw)
-        C += self.Mw.T @ M
+        delta = 0.0 if hsig else cc * (2 - cc)  # delta(h_sigma), the footnote of Eq. 47
+        decay = 1 + self.c1 * delta - self.c1 - self.cmu * self.w_sum  # Eq. 47 (sum w = 1 without active weights)
+        kernels.update_covariance(self.C, self.Y, order, self.mw, self.pc, self.invsqrtC, decay, self.cmu * self.n,
+                                  self.w_neg)
         if self.generation - self.eigen_at >= self.eigen_every:
-            self._decompose()
-
-    def _decompose(self) -> None:
-        """``C = B D^2 B^T``; refreshes ``B D`` and ``C^{-1/2}``. ``eigh`` reads only C's lower
-        triangle, so the rounding asymmetry of Eq. 47's product needs no symmetrising.
-        """
-        self.eigen_at = self.generation
-        eig, B = np.linalg.eigh(self.C)
-        if eig[0] <= 0.0:  # rounding (or an active update between decompositions) left C indefinite:
-            eig = np.maximum(eig, 1e-300)  # clamp, and keep C the positive definite matrix sampled from
-            self.C[:] = (B * eig) @ B.T
-        D = np.sqrt(eig)
-        self.dmax = math.sqrt(float(eig[-1]))  # eigh sorts ascending
-        self.condition = float(eig[-1] / eig[0])
-        self.BD = B * D
-        self.invsqrtC = (B / D) @ B.T
+            self.eigen_at = self.generation
+            self.dmax, self.condition = kernels.decompose(self.C, self.BD, self.invsqrtC)
 
     # ----------------------------------------------------------------- termination
     def _termination(self, f: np.ndarray, order: np.ndarray) -> str | None:
@@ -284,8 +242,9 @@ class _Strategy:
             hist = self.best_hist[-recent:]
             if max(max(hist), worst) - min(min(hist), best) < self.p.tolfun:
                 return "tolfun"
-        sd = self.sigma * np.sqrt(np.maximum(np.diagonal(self.C), 0.0))  # (C may be indefinite until decomposed)
-        if sd.max() < self.p.tolx and self.sigma * np.abs(self.pc).max() < self.p.tolx:
+        tolx, no_effect = kernels.coordinate_tests(self.mean, self.sigma, self.C, self.pc, self.BD, gen % n,
+                                                   self.p.tolx)
+        if tolx:
             return "tolx"
         window = 120 + int(math.ceil(30 * n / lam))
         if gen > window:
@@ -296,12 +255,8 @@ class _Strategy:
             del best_h[:-window], median_h[:-window]
         if self.condition > MAX_CONDITION:
             return "conditioncov"
-        m = self.mean
-        axis = gen % n
-        if np.all(m == m + 0.1 * self.sigma * self.BD[:, axis]):
-            return "noeffectaxis"
-        if np.any(m == m + 0.2 * sd):
-            return "noeffectcoord"
+        if no_effect:
+            return "noeffectaxis" if no_effect == 1 else "noeffectcoord"
         if self.sigma / self.sigma0 > TOL_UP_SIGMA * self.dmax:
             return "tolupsigma"
         return None
