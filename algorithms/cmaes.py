@@ -65,10 +65,11 @@ from statistics import median
 import numpy as np
 
 from optframe.algorithm import Algorithm, Outcome, Start, start_point
-from optframe.algorithms import _cmaes_kernels as kernels
 from optframe.evaluator import Evaluator
 from optframe.params import Params, param
 from optframe.result import Stopping
+
+from . import _cmaes_kernels as kernels
 
 #: The termination rules -> optframe stop reasons (as the pycma stage maps pycma's keys).
 _REASONS = {

@@ -48,7 +48,7 @@ class Params:
     """Base class of every parameters dataclass."""
 
     def __post_init__(self) -> None:
-        hints = typing.get_type_hints(type(self))
+        hints = _hints(type(self))
         for f in dataclasses.fields(self):
             value = _coerce(getattr(self, f.name), hints[f.name], self._who(f.name))
             object.__setattr__(self, f.name, value)
@@ -73,9 +73,22 @@ class Params:
     @classmethod
     def describe(cls) -> list[dict[str, Any]]:
         """One row per parameter: name, type, default, doc (for ``optframe list``)."""
-        hints = typing.get_type_hints(cls)
+        hints = _hints(cls)
         return [{"name": f.name, "type": _type_name(hints[f.name]), "default": f.default,
                  "doc": f.metadata.get("doc", "")} for f in dataclasses.fields(cls)]
+
+
+_HINTS: dict[type, dict[str, Any]] = {}
+
+
+def _hints(cls: type) -> dict[str, Any]:
+    """A parameters class's resolved annotations, once per class: resolving the string annotations
+    costs about 100 us a class, and a run of ``auto`` builds a dozen parameter sets.
+    """
+    hints = _HINTS.get(cls)
+    if hints is None:
+        hints = _HINTS[cls] = typing.get_type_hints(cls)
+    return hints
 
 
 def _type_name(tp: Any) -> str:

@@ -104,7 +104,7 @@ def test_mean_and_path_updates_match_the_reference(n, lam, hsig_limit):
     expected = ref.update_mean_and_paths(Y, order, w, s["mean"], s["ps"], s["pc"], s["invsqrtC"], *args, hsig_limit)
     mean, ps, pc = s["mean"].copy(), s["ps"].copy(), s["pc"].copy()
     norm, hsig = K.update_mean_and_paths(Y, order, w, mean, ps, pc, s["invsqrtC"], *args, hsig_limit)
-    for actual, exp in zip((mean, ps, pc, norm), expected[:4]):
+    for actual, exp in zip((mean, ps, pc, norm), expected[:4], strict=True):
         assert_close(actual, exp)
     assert hsig == expected[4] == (hsig_limit > 1)
 

@@ -17,6 +17,8 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
+import threadpoolctl
+
 from .execute import Chunker, crash_record, execute_chunk, execute_run
 from .plugins import load_plugins
 from .record import Records, RunRecord
@@ -41,8 +43,18 @@ def _mp_context() -> multiprocessing.context.BaseContext:
 
 def _init_worker(plugins: tuple[str, ...], started: Any, runner: tuple[int, str | None]) -> None:
     die_with(*runner)
+    one_blas_thread()
     load_plugins(plugins)
     started.set()
+
+
+def one_blas_thread() -> None:
+    """Limit this process's BLAS and OpenMP pools to one thread, as Dask's nanny does for its
+    workers (``distributed.nanny.pre-spawn-environ``): the workers are the parallelism, and a pool
+    per worker oversubscribes the cores. Measured: scipy's L-BFGS-B on a 10-D function took 10 times
+    as long with OpenBLAS's default pool while two other processes kept both cores busy.
+    """
+    threadpoolctl.threadpool_limits(limits=1)
 
 
 _WATCH_SECONDS = 0.2  # how often a worker looks for its runner
