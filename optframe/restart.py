@@ -40,7 +40,7 @@ from .chain import Chain
 from .errors import ParameterError, SpecError
 from .params import Params, param
 from .result import Result
-from .stages import CompositeStage, RunContext, _capped, _signalled, run_items
+from .stages import CompositeStage, RunContext, capped_budget, ends_enclosing, run_items
 
 #: Parameter names taken for the population when a stage declares no ``population_param``
 #: (pycma's and scipy's ``popsize``, NLopt's ``population``, EM's ``m``).
@@ -141,14 +141,14 @@ class Restart(CompositeStage[RestartParams]):
             nfev0 = ev.nfev
             run.tag = f"{tag}#{i + 1}"
             try:
-                with _capped(ev, self.budget_at(i)) as outer:
+                with capped_budget(ev, self.budget_at(i)) as outer:
                     outcome, made, stopped, _ = run_items(self.body_at(i, ev.n), run, begin, stream)
             finally:
                 run.tag = tag
             for r in made:
                 r.message = f"restart {i + 1}: {r.message}"
             results.extend(made)
-            if stopped and _signalled(made[-1], ev, outer):
+            if stopped and ends_enclosing(made[-1], ev, outer):
                 return None, results, True
             i += 1
             if ev.nfev == nfev0:  # the body evaluated nothing (e.g. every start near a known basin): so would the next

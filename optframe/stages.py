@@ -143,7 +143,7 @@ def run_items(chain: Chain, run: RunContext, start: Start,
     return outcome, results, stopped, start
 
 
-def _signalled(result: Result, ev: Evaluator, outer: float) -> bool:
+def ends_enclosing(result: Result, ev: Evaluator, outer: float) -> bool:
     """Whether a stage result that ended by a stop signal ends the enclosing level too: every
     signal does, except a budget signal from a cap below ``outer`` (the enclosing budget).
     """
@@ -153,7 +153,7 @@ def _signalled(result: Result, ev: Evaluator, outer: float) -> bool:
 
 
 @contextmanager
-def _capped(ev: Evaluator, budget: int | None) -> Iterator[float]:
+def capped_budget(ev: Evaluator, budget: int | None) -> Iterator[float]:
     """Lower the evaluator's budget to ``budget`` more evaluations for a while; yields the
     enclosing budget (restored on exit). The evaluator's exact cut then applies to the cap.
     """
@@ -175,7 +175,7 @@ def run_stage(algorithm: Algorithm, options: StageOptions, run: RunContext, star
     outcome: Outcome | None = None
     refined = Refined()
     memory = None if options.memory is None else run.memory(options.memory)
-    with _capped(ev, options.budget) as outer:
+    with capped_budget(ev, options.budget) as outer:
         try:
             fresh = start if memory is None else new_starts(start, memory, ev, options.top or 1)
             if fresh is None:  # the stage is skipped; its result reports the start it was given
