@@ -94,6 +94,36 @@ def _sleepy(delay):
     return f, calls
 
 
+class _FakeClock:
+    """The evaluator's clock, advanced only by the objective: each call costs ``delay`` seconds."""
+
+    def __init__(self, delay):
+        self.now, self.delay, self.starts = 1000.0, delay, []
+
+    def perf_counter(self):
+        return self.now
+
+    def objective(self, x):
+        self.starts.append(self.now)
+        self.now += self.delay
+        return float(np.sum(np.asarray(x) ** 2))
+
+
+@pytest.mark.parametrize("method", ["em(m=20)", "random_search(batch=50)", "em>bfgs"])
+def test_no_evaluation_starts_after_the_time_limit(method, monkeypatch):
+    # The exact rule, on a clock that only the objective moves (so machine load cannot blur it):
+    # the clock is read before every evaluation, so each one starts by the limit and the run ends
+    # at most one evaluation past it. Before the fix em(m=20) ran its whole first batch of 20.
+    import optframe.evaluator
+
+    clock = _FakeClock(0.0625)  # (binary fractions: the sums are exact)
+    monkeypatch.setattr(optframe.evaluator, "time", clock)
+    res = optframe.minimize(clock.objective, [(-1, 1)] * 3, method=method, seed=0, max_evals=None, max_time=0.25)
+    assert res.stop_reason == "time", res.message
+    assert len(clock.starts) == res.nfev == 5  # started at 0, 1/16, ..., 1/4 s: the last one exactly at the limit
+    assert all(start - 1000.0 <= 0.25 for start in clock.starts)
+
+
 @pytest.mark.parametrize("method", ["em(m=20)", "random_search(batch=50)", "em>bfgs"])
 def test_max_time_overshoots_by_at_most_one_evaluation(method):
     delay, limit = 0.05, 0.2
@@ -106,11 +136,9 @@ def test_max_time_overshoots_by_at_most_one_evaluation(method):
     wall = time.perf_counter() - t0
     assert res.stop_reason == "time", res.message
     assert len(calls) == res.nfev
-    # every evaluation started before the limit (the clock is read before each one) ...
-    assert all(c - t0 <= limit + 0.02 for c in calls)
-    # ... so the run ends at most one evaluation (plus scheduling noise) past it; before the fix
-    # em(m=20) ran its whole first batch of 20 evaluations (1 s)
-    assert wall <= limit + delay + 0.15
+    # on the real clock the run ends about one evaluation past the limit; the slack is for a
+    # loaded machine (the exact rule is the fake-clock test above)
+    assert wall <= limit + delay + 0.25
 
 
 def test_a_batch_cut_by_the_time_limit_keeps_its_evaluated_points():
