@@ -70,3 +70,20 @@ def random_serial_chain(seed: int = 7, n: int = 5):
     revolute = [True, False, True, True, False][:n]
     return SerialChain(fixed=fixed, axis=axis, revolute=revolute, offset=rng.normal(size=n),
                        lower=-np.ones(n), upper=np.ones(n))
+
+
+def random_mixed_chain(seed: int, n: int = 5):
+    """A random serial chain of ``n`` joints, each revolute with probability 0.7 (else prismatic),
+    random unit axes, fixed transforms and offsets, limits +-1.5: a family for success rates."""
+    from optframe.problems.ik import SerialChain
+
+    rng = np.random.default_rng(seed)
+    fixed = np.array([np.eye(4)] * (n + 1))
+    for T in fixed:
+        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        T[:3, :3] = q * np.sign(np.linalg.det(q))
+        T[:3, 3] = rng.normal(size=3)
+    axis = rng.normal(size=(n, 3))
+    axis /= np.linalg.norm(axis, axis=1)[:, None]
+    return SerialChain(fixed=fixed, axis=axis, revolute=list(rng.random(n) < 0.7), offset=rng.normal(size=n),
+                       lower=np.full(n, -1.5), upper=np.full(n, 1.5))

@@ -22,7 +22,7 @@ from optframe.problems.ik.engine import STALL_RULE, CompiledLM, fk_many, jacobia
 from optframe.problems.ik.paper import PUMA_JOINTS_DEG
 from optframe.problems.ik.targets import rotation_angle
 
-from support import random_serial_chain
+from support import random_mixed_chain, random_serial_chain
 
 
 def general_arm(seed: int = 7) -> Arm:
@@ -101,11 +101,24 @@ def test_same_seed_same_result_and_other_seeds_differ():
     assert len(qs) > 1  # the seed matters: several of the 8 solutions come up
 
 
+def test_the_stall_rule_rarely_gives_up_on_a_reachable_target():
+    # 10,000 reachable targets (FK of random configurations) on 100 random 5-joint chains: a
+    # false "unreachable" needs 20 stalled starts at one nonzero local minimum, no start having
+    # found the solution's basin. Measured: 5 of 10,000 with fail_repeat = 20, 14 with 10.
+    failures = 0
+    for seed in range(100):
+        arm = Arm.from_chain(random_mixed_chain(seed))
+        engine = CompiledLM(arm)
+        targets = arm.fk(arm.random_configurations(np.random.default_rng(seed), 100))
+        failures += sum(not engine.solve(T, i).solutions for i, T in enumerate(targets))
+    assert failures <= 6
+
+
 def test_unreachable_target_fails_fast_by_the_stall_rule():
     arm = get_robot("puma560")
     res = solve_ik(arm, make_target(position=[2.0, 0.0, 0.0]), seed=0)
     assert not res.success and "stall rule" in res.message
-    assert res.starts < 50  # of the 400 allowed
+    assert res.starts < 100  # of the 400 allowed (the rule needs 20 stalled starts at the lowest residual)
     assert 1.0 < res.position_error < 1.5 and arm.within_limits(res.q)
     engine = CompiledLM(arm)
     out = engine.solve(make_target(position=[2.0, 0.0, 0.0]).T, 0)

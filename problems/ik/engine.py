@@ -42,8 +42,8 @@ Fast failure (the stall rule)
     poses repeat. The search stops as unreachable once ``fail_repeat`` stalled starts have ended
     within a relative ``fail_rtol`` of the lowest stalled residual, no start having converged.
     A reachable target is stopped by this rule only if its global minimum's basin is missed
-    while one nonzero local minimum is hit ``fail_repeat`` times; the benchmarks measure that
-    success stays at 100 % on random reachable targets. A failure is never reported as a
+    while one nonzero local minimum is hit ``fail_repeat`` times (default 20: 5 of 10,000 random
+    reachable targets on random 5-joint chains, 14 with 10; the catalog arms stay at 100 %). A failure is never reported as a
     success: success is judged on the returned configuration's errors and limits.
 
 All solutions (the saturation rule)
@@ -225,7 +225,7 @@ class CompiledLM:
 
     def __init__(self, arm: Arm, *, keep: int = 4, screen: int = 8, max_iter: int = 15, w_rot: float = 0.2,
                  release_limits: bool = False, lam0: float = 0.05, lam_down: float = 0.25, lam_up: float = 8.0,
-                 mu_floor: float = 1e-6, mu_max: float = 1e4, fail_repeat: int = 10, fail_rtol: float = 0.01,
+                 mu_floor: float = 1e-6, mu_max: float = 1e4, fail_repeat: int = 20, fail_rtol: float = 0.01,
                  patience: int = 200, polish: float = 1e-10):
         if keep < 1 or max_iter < 1:
             raise ValueError(f"keep and max_iter must be positive, got keep={keep!r}, max_iter={max_iter!r}")

@@ -61,7 +61,7 @@ class IKSolver:
 
     def __init__(self, arm: Arm | str, *, release_limits: bool = False, tol_pos: float = TOL_POS,
                  tol_rot: float = TOL_ROT, restarts: int = DEFAULT_STARTS, batch: int = 4, screen: int = 8,
-                 max_iter: int = 15, w_rot: float = 0.2, patience: int = 200, fail_repeat: int = 10,
+                 max_iter: int = 15, w_rot: float = 0.2, patience: int = 200, fail_repeat: int = 20,
                  position_only: bool = False):
         self.arm = get_robot(arm)
         self.release_limits = bool(release_limits)
