@@ -43,8 +43,9 @@ Fast failure (the stall rule)
     within a relative ``fail_rtol`` of the lowest stalled residual, no start having converged.
     A reachable target is stopped by this rule only if its global minimum's basin is missed
     while one nonzero local minimum is hit ``fail_repeat`` times (default 20: 5 of 10,000 random
-    reachable targets on random 5-joint chains, 14 with 10; the catalog arms stay at 100 %). A failure is never reported as a
-    success: success is judged on the returned configuration's errors and limits.
+    reachable targets on random 5-joint chains, 14 with 10; the catalog arms stay at 100 %). A
+    failure is never reported as a success: success is judged on the returned configuration's
+    errors and limits.
 
 All solutions (the saturation rule)
     Every converged start is polished and recorded if new (revolute differences wrapped, at
