@@ -7,6 +7,7 @@ No network: no intersphinx inventories are fetched and no link is checked. The g
 from __future__ import annotations
 
 import os
+from typing import Any
 
 import optframe
 
@@ -67,3 +68,20 @@ html_static_path: list[str] = []
 html_show_sourcelink = False
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+
+#: Repository files the site includes as pages: an included README's link to one (written for
+#: GitHub, so an external link here) goes to its page instead of to a file the site lacks.
+INCLUDED_PAGES = {"CONTRIBUTING.md": "contributing"}
+
+
+def _link_included_pages(app: Any, doctree: Any, docname: str) -> None:
+    from docutils import nodes
+
+    for ref in doctree.findall(nodes.reference):
+        page = INCLUDED_PAGES.get(ref.get("refuri", ""))
+        if page is not None:
+            ref["refuri"] = app.builder.get_relative_uri(docname, page)
+
+
+def setup(app: Any) -> None:
+    app.connect("doctree-resolved", _link_included_pages)

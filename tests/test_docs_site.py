@@ -1,6 +1,7 @@
 """The built documentation site (docs/_build/html, made by .ci/run before the tests): every
-gallery figure is present and non-empty. Skipped when the site has not been built; the checker
-itself (docs/check_gallery.py) is tested on a fake site so it can fail."""
+gallery figure is present and non-empty, and no internal link is dead. Skipped when the site has
+not been built; the checkers themselves (docs/check_gallery.py, docs/check_links.py) are tested
+on fake sites so they can fail."""
 
 from __future__ import annotations
 
@@ -11,16 +12,36 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SITE = ROOT / "docs" / "_build" / "html"
-spec = importlib.util.spec_from_file_location("check_gallery", ROOT / "docs" / "check_gallery.py")
-assert spec is not None and spec.loader is not None
-check_gallery = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(check_gallery)
+
+
+def _load(name: str):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "docs" / f"{name}.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+check_gallery, check_links = _load("check_gallery"), _load("check_links")
 EXAMPLES = sorted(p.stem for p in (ROOT / "examples").glob("plot_*.py"))
 
 
 @pytest.mark.skipif(not (SITE / "index.html").is_file(), reason="docs not built (sphinx-build ... docs/_build/html)")
 def test_every_gallery_figure_is_in_the_built_site():
     assert check_gallery.problems(SITE) == []
+
+
+@pytest.mark.skipif(not (SITE / "index.html").is_file(), reason="docs not built (sphinx-build ... docs/_build/html)")
+def test_no_internal_link_of_the_built_site_is_dead():
+    assert check_links.dead_links(SITE) == []
+
+
+def test_the_link_checker_finds_a_dead_link_and_follows_no_external_one(tmp_path):
+    (tmp_path / "guide").mkdir()
+    (tmp_path / "index.html").write_text('<a href="guide/page.html#top">ok</a> <a href="CONTRIBUTING.md">dead</a> '
+                                         '<a href="https://example.org/x.html">out</a> <a href="#here">anchor</a>')
+    (tmp_path / "guide" / "page.html").write_text('<a href="../index.html">up</a> <a href="missing.html">dead</a>')
+    assert check_links.dead_links(tmp_path) == ["guide/page.html: missing.html", "index.html: CONTRIBUTING.md"]
 
 
 def test_the_gallery_holds_the_issues_examples():
