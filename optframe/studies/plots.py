@@ -39,8 +39,7 @@ import numpy as np
 import pandas as pd
 
 from .metrics import GROUP, first_hits
-from .reports import ReportError
-from .store import KEY
+from .store import KEY, ReportError
 
 _FLOOR = 1e-16  # errors below this are drawn at it (log axes cannot show 0)
 _COLS = 3

@@ -30,7 +30,7 @@ from typing import Any
 import pandas as pd
 
 from .metrics import ert, first_hits, in_study_order, summary_table
-from .store import KEY, Store, StoreError, decode
+from .store import KEY, ReportError, Store, decode
 from .study import DEFAULT_TARGETS
 from .tables import BuiltTable, TableSpecError, build_table, parse_report
 
@@ -40,10 +40,6 @@ else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
 FORMATS = ("markdown", "csv", "latex", "parquet")
-
-
-class ReportError(StoreError):
-    """A report that cannot be made (unknown study, missing optional dependency, bad format)."""
 
 
 # ---------------------------------------------------------------------- loading

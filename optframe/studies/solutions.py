@@ -8,8 +8,8 @@ from collections.abc import Callable
 from typing import Any
 
 from .query import TableSpecError, is_missing
-from .table_spec import TableSpec
-from .tables import BuiltTable, cells, row_groups
+from .table_cells import cells, row_groups
+from .table_spec import BuiltTable, TableSpec
 
 
 def _display(X: Any, spec: TableSpec) -> Any:

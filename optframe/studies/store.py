@@ -73,6 +73,10 @@ class StoreError(OptframeError, ValueError):
     """A store that cannot be used (missing, not a study store, or holding a different study)."""
 
 
+class ReportError(StoreError):
+    """A report that cannot be made (unknown study, missing optional dependency, bad format)."""
+
+
 class StudyChangedError(StoreError):
     """The store holds runs of a study with the same name but different content."""
 

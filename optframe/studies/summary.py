@@ -38,7 +38,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from .query import Column, TableSpecError, parse_column
-from .tables import cells
+from .table_cells import cells
 
 _PLACEHOLDER = re.compile(r"\{\{|\}\}|\{([^{}]*)\}")
 _FORMAT = re.compile(r"[<>^=]?[+\- ]?#?0?\d*,?(\.\d+)?[bcdeEfFgGnosxX%]?\Z")

@@ -1,6 +1,7 @@
 """The ``[report]`` section of a study file, validated: which tables to print, and each custom
-table's specification (:class:`TableSpec`). No pandas needed: study files are checked before
-anything runs. The format is described in :mod:`optframe.studies.tables`.
+table's specification (:class:`TableSpec`), with the table built from it (:class:`BuiltTable`).
+No pandas needed: study files are checked before anything runs. The format is described in
+:mod:`optframe.studies.tables`.
 """
 
 from __future__ import annotations
@@ -8,10 +9,11 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from .query import Column, Condition, Field, TableSpecError, parse_column, parse_condition, parse_field
+from .summary import parse_line
 
 KINDS = ("summary", "solutions")
 BUILTIN_TABLES = ("results", "targets")
@@ -103,8 +105,6 @@ def parse_report(value: Any, fail: Callable[[str, str], None] | None = None, key
 
 def _summary(lines: Any, tables: set[str], key: str, fail: Callable[[str, str], None]) -> tuple[str, ...]:
     """The ``summary`` lines, each parsed once so a bad placeholder fails before anything runs."""
-    from .summary import parse_line  # it builds on the tables module, which imports this one
-
     if not isinstance(lines, list) or not all(isinstance(line, str) for line in lines):
         fail(key, f"{lines!r} must be a list of lines (strings)")
         return ()
@@ -228,3 +228,32 @@ def _solution_options(t: dict[str, Any], key: str, kind: str, bad: Callable[[str
         else:
             out["reference"] = tuple(tuple(float(v) for v in r) for r in ref)
     return out
+@dataclass
+class BuiltTable:
+    """A custom table computed from runs: one or more DataFrames (a solutions table has two per group)."""
+
+    spec: TableSpec
+    parts: list[tuple[str, Any]] = field(default_factory=list)  # (subtitle, DataFrame)
+
+    def to_markdown(self, level: int = 3) -> str:
+        head = "#" * level + " " + (self.spec.title or self.spec.name)
+        out = [head + "\n"]
+        for subtitle, df in self.parts:
+            if subtitle:
+                out.append(f"{subtitle}\n")
+            if df.empty:
+                out.append("(no runs)\n")
+            else:
+                # coordinates of points keep 4 decimals (like the papers' tables); the rest floatfmt
+                fmt = [".4f" if str(c) in self.coordinate_columns else self.spec.floatfmt for c in df.columns]
+                out.append(df.to_markdown(index=False, floatfmt=fmt) + "\n")
+        return "\n".join(out)
+
+    @property
+    def coordinate_columns(self) -> set[str]:
+        if self.spec.kind != "solutions":
+            return set()
+        return {c for _, df in self.parts for c in map(str, df.columns) if re.fullmatch(r"x\d+( \(deg\))?", c)}
+
+
+

@@ -53,9 +53,7 @@ closing lines with figures computed from the runs (:mod:`optframe.studies.summar
 
 from __future__ import annotations
 
-import re
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable
 from typing import Any
 
 from .query import (
@@ -68,74 +66,21 @@ from .query import (
     aggregate,
     condition_values,
     field_values,
-    is_missing,
     parse_column,
     parse_condition,
     parse_field,
 )
-from .table_spec import BUILTIN_TABLES, ReportSpec, TableSpec, parse_report
-
-
-def row_groups(runs: Any, rows: Sequence[Field]) -> list[tuple[tuple[Any, ...], Any]]:
-    """Row groups in the order their first run appears (runs come in the study file's order)."""
-    keys = [tuple(field_values(runs, f).tolist()) for f in rows]
-    order: dict[tuple[Any, ...], list[int]] = {}
-    for i, key in enumerate(zip(*keys, strict=True)):
-        order.setdefault(tuple(None if is_missing(k) else k for k in key), []).append(i)
-    return [(key, runs.iloc[idx]) for key, idx in order.items()]
-
-
-def _filtered(runs: Any, where: Condition | None) -> Any:
-    if where is None or runs.empty:
-        return runs
-    keep = condition_values(runs, where)
-    return runs[[bool(v) if not is_missing(v) else False for v in keep]]
-
-
-def _cell(group: Any, c: Column) -> Any:
-    return aggregate(condition_values(_filtered(group, c.only), c.cond).tolist(), c.agg)
-
-
-def cells(group: Any, columns: Sequence[Column]) -> dict[str, Any]:
-    return {c.label: _cell(group, c) for c in columns}
-
-
-@dataclass
-class BuiltTable:
-    """A custom table computed from runs: one or more DataFrames (a solutions table has two per group)."""
-
-    spec: TableSpec
-    parts: list[tuple[str, Any]] = field(default_factory=list)  # (subtitle, DataFrame)
-
-    def to_markdown(self, level: int = 3) -> str:
-        head = "#" * level + " " + (self.spec.title or self.spec.name)
-        out = [head + "\n"]
-        for subtitle, df in self.parts:
-            if subtitle:
-                out.append(f"{subtitle}\n")
-            if df.empty:
-                out.append("(no runs)\n")
-            else:
-                # coordinates of points keep 4 decimals (like the papers' tables); the rest floatfmt
-                fmt = [".4f" if str(c) in self.coordinate_columns else self.spec.floatfmt for c in df.columns]
-                out.append(df.to_markdown(index=False, floatfmt=fmt) + "\n")
-        return "\n".join(out)
-
-    @property
-    def coordinate_columns(self) -> set[str]:
-        if self.spec.kind != "solutions":
-            return set()
-        return {c for _, df in self.parts for c in map(str, df.columns) if re.fullmatch(r"x\d+( \(deg\))?", c)}
+from .solutions import solutions_table
+from .table_cells import cell, cells, filtered_runs, row_groups
+from .table_spec import BUILTIN_TABLES, BuiltTable, ReportSpec, TableSpec, parse_report
 
 
 def build_table(runs: Any, spec: TableSpec, make_problem: Callable[[str], Any] | None = None) -> BuiltTable:
     """Compute ``spec`` from a report's runs (one study's)."""
     import pandas as pd
 
-    runs = _filtered(runs, spec.where)
+    runs = filtered_runs(runs, spec.where)
     if spec.kind == "solutions":
-        from .solutions import solutions_table  # it builds on this module's groups and cells
-
         return solutions_table(runs, spec, make_problem)
     rows = []
     across = [k[0] for k, _ in row_groups(runs, (spec.across,))] if spec.across is not None and len(runs) else []
@@ -152,7 +97,7 @@ def build_table(runs: Any, spec: TableSpec, make_problem: Callable[[str], Any] |
             values = field_values(group, spec.across).tolist()
             for v in across:
                 sub = group[[x == v for x in values]]
-                row.update({_across_label(c, v, len(spec.columns)): _cell(sub, c) if len(sub) else None
+                row.update({_across_label(c, v, len(spec.columns)): cell(sub, c) if len(sub) else None
                             for c in spec.columns})
         rows.append(row)
     return BuiltTable(spec, [("", pd.DataFrame(rows, columns=columns))])

@@ -38,6 +38,7 @@ from optframe.problem import Problem
 
 from .arm import Arm, cross, geometric_jacobian, wrap_angle
 from .catalog import get_robot
+from .solve_result import check_tolerance, within_arm_limits
 from .targets import Target, as_target, rotation_angle
 
 #: Default tolerances of the judge: position error (m) and orientation angle (rad).
@@ -119,8 +120,6 @@ class IKProblem(Problem):
         self.w_rot = float(w_rot)
         self.release_limits = bool(release_limits)
         self.position_only = bool(position_only)
-        from .solve import check_tolerance  # solve imports this module
-
         self.tol_pos = check_tolerance("tol_pos", tol_pos, "m")
         self.tol_rot = math.inf if position_only else check_tolerance("tol_rot", tol_rot, "rad", upper=math.pi)
         lower, upper = arm.lower.copy(), arm.upper.copy()
@@ -318,8 +317,6 @@ class IKProblem(Problem):
         T = self.arm.fk(x)
         dots = np.einsum("ij,kij->kj", self._Rd, T[:, :3, :3])
         paper_e = pos + np.sum((dots - 1.0) ** 2, axis=1)
-        from .solve import within_arm_limits  # solve imports this module
-
         return {"position_error": float(pos[0]), "angle_error": float(rot[0]),
                 "angle_error_deg": float(np.degrees(rot[0])), "inside_limits": bool(inside[0]),
                 "within_arm_limits": bool(within_arm_limits(self.arm, x)[0]), "paper_e": float(paper_e[0])}

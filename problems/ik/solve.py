@@ -37,6 +37,7 @@ from .solve_result import (
     check_targets,
     check_tolerance,
     format_solution,
+    within_arm_limits,
 )
 from .solver import (
     IKSolver,
@@ -45,7 +46,6 @@ from .solver import (
     default_solver,
     into_limits,
     same_solution,
-    within_arm_limits,
 )
 
 # The parts live in solve_result, solver, solve_methods and solve_batch; this module is their

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from .arm import Arm
+from .arm import TWO_PI, Arm
 from .targets import Target
 
 #: The default method: the compiled multi-start Levenberg-Marquardt of :mod:`.engine`.
@@ -200,3 +200,16 @@ def check_targets(T: Any) -> np.ndarray:
             "last row 0 0 0 1; project a rounded rotation with make_target)"
         raise ValueError(f"target {i} of {T.shape[0]}: {why}")
     return np.ascontiguousarray(T)
+
+
+def within_arm_limits(arm: Arm, X: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+    """Inside the arm's limits (``tol`` of slack), a revolute joint counting as inside if some
+    ``q + 2 pi k`` is.
+    """
+    X = np.atleast_2d(X)
+    lo, hi = arm.lower, arm.upper
+    direct = (X >= lo - tol) & (X <= hi + tol)
+    with np.errstate(invalid="ignore"):  # unlimited joints (lo = -inf) give nan here, unused below
+        shifted = lo + np.mod(X - lo + tol, TWO_PI) - tol  # the smallest representative >= lo - tol
+    modular = np.where(np.isfinite(lo), shifted <= hi + tol, True)
+    return np.all(direct | (arm.revolute & modular), axis=1)

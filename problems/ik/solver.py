@@ -26,6 +26,7 @@ from .solve_result import (
     check_count,
     check_finite_solutions,
     check_tolerance,
+    within_arm_limits,
 )
 from .targets import Target, as_target, rotation_angle
 
@@ -263,19 +264,6 @@ def same_solution(arm: Arm, a: np.ndarray, b: np.ndarray, tol: float = DEDUP_TOL
     d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
     d[arm.revolute] = wrap_angle(d[arm.revolute])
     return bool(np.max(np.abs(d)) <= tol)
-
-
-def within_arm_limits(arm: Arm, X: np.ndarray, tol: float = 1e-9) -> np.ndarray:
-    """Inside the arm's limits (``tol`` of slack), a revolute joint counting as inside if some
-    ``q + 2 pi k`` is.
-    """
-    X = np.atleast_2d(X)
-    lo, hi = arm.lower, arm.upper
-    direct = (X >= lo - tol) & (X <= hi + tol)
-    with np.errstate(invalid="ignore"):  # unlimited joints (lo = -inf) give nan here, unused below
-        shifted = lo + np.mod(X - lo + tol, TWO_PI) - tol  # the smallest representative >= lo - tol
-    modular = np.where(np.isfinite(lo), shifted <= hi + tol, True)
-    return np.all(direct | (arm.revolute & modular), axis=1)
 
 
 #: The cached solvers of each arm, on the arm itself (``arm.__dict__``): a solver holds its arm,
