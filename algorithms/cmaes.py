@@ -155,7 +155,7 @@ class _Strategy:
         self.d2 = np.empty(lam)
         self.hsig_limit = (1.4 + 2 / (n + 1)) * self.chi_n  # h_sigma's threshold (Table 1's footnote)
         # the weights of Eq. 47's k ranked steps (mu, or all lambda when active) and of p_c
-        k = self.k = lam if p.active else mu
+        k = lam if p.active else mu
         self.mw = np.empty(k + 1)  # their weights c_mu w_i (w°_i for the negative ones, Eq. 46) and c_1
         self.mw[:mu] = self.cmu * self.w
         self.mw[k] = self.c1

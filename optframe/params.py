@@ -82,8 +82,8 @@ _HINTS: dict[type, dict[str, Any]] = {}
 
 
 def _hints(cls: type) -> dict[str, Any]:
-    """A parameters class's resolved annotations, once per class: resolving the string annotations
-    costs about 100 us a class, and a run of ``auto`` builds a dozen parameter sets.
+    """A parameters class's resolved annotations, once per class: a run of ``auto`` builds a dozen
+    parameter sets (tests/benchmarks/test_params_overhead.py measures what the cache saves).
     """
     hints = _HINTS.get(cls)
     if hints is None:

@@ -8,7 +8,7 @@ The problems: the suite's fixed-size functions and its scalable ones at n = 2, 5
 (nothing here is a held-out function); the point is that ``auto`` is not scored only where its
 study files run it, with analytic gradients.
 
-Run: ``python studies/general_blackbox.py [--budgets 2000,10000] [--seeds 5] [--workers 2]``;
+Run: ``python studies/general_blackbox.py [--budgets 2000 10000] [--seeds 5] [--workers 2]``;
 prints the success rate per method and budget and every problem where ``auto`` solves fewer
 seeds than a peer.
 """
@@ -76,11 +76,11 @@ def report(records: list[dict[str, Any]], budgets: list[int], seeds: int) -> Non
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--budgets", default="2000,10000", help="comma-separated evaluation budgets")
+    parser.add_argument("--budgets", type=int, nargs="+", default=[2000, 10000], help="evaluation budgets")
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
-    budgets = [int(b) for b in args.budgets.split(",")]
+    budgets = args.budgets
     tasks = list(itertools.product(problem_specs(), METHODS, budgets, range(args.seeds)))
     with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
         records = list(tqdm(pool.imap_unordered(run_one, tasks, chunksize=4), total=len(tasks), unit="run"))

@@ -6,7 +6,7 @@ The stored times of ``studies/general_bbob_*.toml`` come from different sessions
 worker counts, so they compare poorly; here each function is run by the three methods in turn,
 so a change of load hits all three alike. Prints the median and total wall time per method.
 
-Run: ``python studies/general_walltime.py [--budget 2000] [--dims 2,5,10] [--seed 1]``.
+Run: ``python studies/general_walltime.py [--budget 2000] [--dims 2 5 10] [--seed 1]``.
 """
 
 from __future__ import annotations
@@ -38,10 +38,10 @@ def wall_times(budget: int, dims: list[int], seed: int) -> dict[str, list[float]
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--budget", type=int, default=2000)
-    parser.add_argument("--dims", default="2,5,10", help="comma-separated dimensions")
+    parser.add_argument("--dims", type=int, nargs="+", default=[2, 5, 10], help="dimensions")
     parser.add_argument("--seed", type=int, default=1)
     args = parser.parse_args()
-    dims = [int(d) for d in args.dims.split(",")]
+    dims = args.dims
     warm_up = optframe.make_problem("bbob:f1(n=2, instance=1)")
     for method in METHODS:  # imports and compiled kernels are not charged to the first function
         optframe.make_algorithm(method).run(warm_up, seed=0, stopping=optframe.Stopping(max_evals=100))

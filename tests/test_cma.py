@@ -18,21 +18,11 @@ import optframe
 from optframe import Stopping
 from optframe.extras import MissingExtraError
 
-from support import Recorder
+from support import Recorder, check_budget_exact_and_box_never_left, corner_problem, corner_sphere
 
 pytest.importorskip("cma")
 
 SPECS = ["cma", "cma:ipop", "cma:bipop"]
-
-
-def _corner_problem(rec: Recorder) -> optframe.Problem:
-    """A sphere whose minimum (1, 1, 1) is the box's corner: CMA-ES keeps pushing at the bound."""
-    return optframe.FunctionProblem(rec.fun, [(-1.0, 1.0)] * 3, vectorized=True, name="corner",
-                                    f_star=0.0, x_star=np.ones(3))
-
-
-def _corner(X):
-    return ((X - 1.0) ** 2).sum(axis=1)
 
 
 def _run(spec, problem, seed=1, budget=2000, x0=None, **stop):
@@ -42,26 +32,20 @@ def _run(spec, problem, seed=1, budget=2000, x0=None, **stop):
 @pytest.mark.parametrize("spec", SPECS)
 @pytest.mark.parametrize("budget", [1, 13, 500, 3001])
 def test_budget_exact_and_box_never_left(spec, budget):
-    rec = Recorder(_corner)
-    result = _run(spec, _corner_problem(rec), budget=budget)
-    pts = rec.all_points
-    assert rec.nfev == result.nfev <= budget
-    assert np.all(pts >= -1.0) and np.all(pts <= 1.0)
-    if spec != "cma":  # restarts use every evaluation
-        assert rec.nfev == budget
+    check_budget_exact_and_box_never_left(spec, budget, restarted=spec != "cma")
 
 
 def test_same_seed_same_run_whatever_numpys_global_generator():
     runs = []
     for global_seed in (0, 123):
         np.random.seed(global_seed)
-        rec = Recorder(_corner)
-        result = _run("cma:bipop", _corner_problem(rec), seed=7, budget=3000)
+        rec = Recorder(corner_sphere)
+        result = _run("cma:bipop", corner_problem(rec), seed=7, budget=3000)
         runs.append((rec.all_points, result.fun, result.nfev))
     np.testing.assert_array_equal(runs[0][0], runs[1][0])
     assert runs[0][1:] == runs[1][1:]
-    rec = Recorder(_corner)
-    _run("cma:bipop", _corner_problem(rec), seed=8, budget=3000)
+    rec = Recorder(corner_sphere)
+    _run("cma:bipop", corner_problem(rec), seed=8, budget=3000)
     assert not np.array_equal(rec.all_points[:50], runs[0][0][:50])
 
 
@@ -86,16 +70,16 @@ def test_ipop_doubles_the_population_and_bipop_interleaves_small_runs():
 
 
 def test_restarts_zero_is_one_run_ending_by_pycmas_own_rule():
-    rec = Recorder(_corner)
-    result = _run("cma", _corner_problem(rec), budget=100000)
+    rec = Recorder(corner_sphere)
+    result = _run("cma", corner_problem(rec), budget=100000)
     assert result.nfev < 100000 and result.stop_reason in ("ftol", "xtol", "stalled", "converged")
     assert result.fun < 1e-8
 
 
 def test_starts_from_the_given_point():
-    rec = Recorder(_corner)
+    rec = Recorder(corner_sphere)
     x0 = np.array([-0.5, 0.25, 0.0])
-    _run("cma(sigma0=1e-4)", _corner_problem(rec), x0=x0, budget=7)
+    _run("cma(sigma0=1e-4)", corner_problem(rec), x0=x0, budget=7)
     assert np.abs(rec.all_points - x0).max() < 0.01  # the first generation is around x0
 
 
@@ -104,10 +88,10 @@ def test_starts_from_a_populations_best_point():
     from optframe.algorithms.peers.cma_es import CMA
     from optframe.evaluator import Evaluator
 
-    rec = Recorder(_corner)
+    rec = Recorder(corner_sphere)
     population = np.array([[-0.9, -0.9, -0.9], [0.5, 0.5, 0.5], [-0.1, 0.2, 0.3]])
-    ev = Evaluator(_corner_problem(rec), max_evals=7)
-    start = Start(population, _corner(population))  # values known: [0.5]*3 is the best
+    ev = Evaluator(corner_problem(rec), max_evals=7)
+    start = Start(population, corner_sphere(population))  # values known: [0.5]*3 is the best
     with pytest.raises(optframe.errors.BudgetExhausted):
         CMA(sigma0=1e-4).run(ev, start, np.random.default_rng(0), Stopping())
     assert rec.nfev == 7 and np.abs(rec.all_points - population[1]).max() < 0.01

@@ -21,7 +21,7 @@ from optframe.algorithm import Start
 from optframe.errors import BudgetExhausted
 from optframe.evaluator import Evaluator
 
-from support import Recorder
+from support import Recorder, check_budget_exact_and_box_never_left, corner_problem, corner_sphere
 
 N = 10
 _rng = np.random.default_rng(2016)
@@ -35,16 +35,6 @@ def test_conformance(spec, check):
     testing.ALGORITHM_CHECKS[check](spec)
 
 
-def _corner(X):
-    return ((X - 1.0) ** 2).sum(axis=1)
-
-
-def _corner_problem(rec: Recorder) -> optframe.Problem:
-    """A sphere whose minimum (1, 1, 1) is the box's corner: the samples keep crossing the bound."""
-    return optframe.FunctionProblem(rec.fun, [(-1.0, 1.0)] * 3, vectorized=True, name="corner", f_star=0.0,
-                                    x_star=np.ones(3))
-
-
 def _run(spec, problem, seed=1, budget=2000, x0=None, **stop):
     return optframe.make_algorithm(spec).run(problem, x0=x0, seed=seed, stopping=Stopping(max_evals=budget, **stop))
 
@@ -52,18 +42,12 @@ def _run(spec, problem, seed=1, budget=2000, x0=None, **stop):
 @pytest.mark.parametrize("spec", ["cmaes", "cmaes*(grow=2)"])
 @pytest.mark.parametrize("budget", [1, 13, 500, 3001])
 def test_budget_exact_and_box_never_left(spec, budget):
-    rec = Recorder(_corner)
-    result = _run(spec, _corner_problem(rec), budget=budget)
-    pts = rec.all_points
-    assert rec.nfev == result.nfev <= budget
-    assert np.all(pts >= -1.0) and np.all(pts <= 1.0)
-    if spec != "cmaes":  # restarts use every evaluation
-        assert rec.nfev == budget
+    check_budget_exact_and_box_never_left(spec, budget, restarted=spec != "cmaes")
 
 
 def test_corner_optimum_reached_and_own_stop_rule():
-    rec = Recorder(_corner)
-    result = _run("cmaes", _corner_problem(rec), budget=100_000)
+    rec = Recorder(corner_sphere)
+    result = _run("cmaes", corner_problem(rec), budget=100_000)
     assert result.nfev < 100_000 and result.stop_reason in ("ftol", "xtol", "stalled")
     assert result.fun < 1e-10
 
@@ -72,35 +56,35 @@ def test_same_seed_same_run_other_seed_other_run():
     runs = []
     for global_seed in (0, 123):
         np.random.seed(global_seed)  # numpy's global generator must not matter
-        rec = Recorder(_corner)
-        result = _run("cmaes*(grow=2)", _corner_problem(rec), seed=7, budget=3000)
+        rec = Recorder(corner_sphere)
+        result = _run("cmaes*(grow=2)", corner_problem(rec), seed=7, budget=3000)
         runs.append((rec.all_points, result.fun, result.nfev))
     np.testing.assert_array_equal(runs[0][0], runs[1][0])
     assert runs[0][1:] == runs[1][1:]
-    rec = Recorder(_corner)
-    _run("cmaes*(grow=2)", _corner_problem(rec), seed=8, budget=3000)
+    rec = Recorder(corner_sphere)
+    _run("cmaes*(grow=2)", corner_problem(rec), seed=8, budget=3000)
     assert not np.array_equal(rec.all_points[:50], runs[0][0][:50])
 
 
 def test_ipop_doubles_the_population():
-    rec = Recorder(_corner)
-    _run("cmaes(tolfun=1e-3)*(grow=2)", _corner_problem(rec), budget=3000)
+    rec = Recorder(corner_sphere)
+    _run("cmaes(tolfun=1e-3)*(grow=2)", corner_problem(rec), budget=3000)
     lam = 4 + int(3 * np.log(3))
     assert list(dict.fromkeys(len(p) for p in rec.points))[:3] == [lam, 2 * lam, 4 * lam]
 
 
 def test_starts_from_the_given_point_and_a_populations_best():
-    rec = Recorder(_corner)
+    rec = Recorder(corner_sphere)
     x0 = np.array([-0.5, 0.25, 0.0])
-    _run("cmaes(sigma0=1e-4)", _corner_problem(rec), x0=x0, budget=7)
+    _run("cmaes(sigma0=1e-4)", corner_problem(rec), x0=x0, budget=7)
     assert np.abs(rec.all_points - x0).max() < 0.01  # the first generation is around x0
     from optframe.algorithms.cmaes import CMAES
 
-    rec = Recorder(_corner)
+    rec = Recorder(corner_sphere)
     population = np.array([[-0.9, -0.9, -0.9], [0.5, 0.5, 0.5], [-0.1, 0.2, 0.3]])
-    ev = Evaluator(_corner_problem(rec), max_evals=7)
+    ev = Evaluator(corner_problem(rec), max_evals=7)
     with pytest.raises(BudgetExhausted):
-        CMAES(sigma0=1e-4).run(ev, Start(population, _corner(population)), np.random.default_rng(0), Stopping())
+        CMAES(sigma0=1e-4).run(ev, Start(population, corner_sphere(population)), np.random.default_rng(0), Stopping())
     assert rec.nfev == 7 and np.abs(rec.all_points - population[1]).max() < 0.01
 
 

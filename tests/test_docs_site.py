@@ -5,24 +5,16 @@ on fake sites so they can fail."""
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import pytest
 
+from support import load_script
+
 ROOT = Path(__file__).resolve().parents[1]
 SITE = ROOT / "docs" / "_build" / "html"
-
-
-def _load(name: str):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "docs" / f"{name}.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-check_gallery, check_links = _load("check_gallery"), _load("check_links")
+check_gallery = load_script(ROOT / "docs" / "check_gallery.py")
+check_links = load_script(ROOT / "docs" / "check_links.py")
 EXAMPLES = sorted(p.stem for p in (ROOT / "examples").glob("plot_*.py"))
 
 

@@ -3,26 +3,19 @@ on tiny budgets, and the black-box problem list is the 63 Hedar problems it docu
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import pytest
 
 import optframe
 
+from support import load_script
+
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
 
 
-def _load(name: str):
-    spec = importlib.util.spec_from_file_location(name, STUDIES / f"{name}.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_the_blackbox_check_covers_the_hedar_suite_as_plain_callables():
-    blackbox = _load("general_blackbox")
+    blackbox = load_script(STUDIES / "general_blackbox.py")
     specs = blackbox.problem_specs()
     assert len(specs) == len(set(specs)) == 63
     families = {optframe.make_problem(s).name.split("(")[0] for s in specs}
@@ -33,7 +26,7 @@ def test_the_blackbox_check_covers_the_hedar_suite_as_plain_callables():
 
 def test_the_walltime_comparison_times_every_method_on_every_function():
     pytest.importorskip("cocoex")
-    walltime = _load("general_walltime")
+    walltime = load_script(STUDIES / "general_walltime.py")
     times = walltime.wall_times(60, [2], seed=0)
     assert set(times) == set(walltime.METHODS)
     assert all(len(ts) == 24 and all(t > 0 for t in ts) for ts in times.values())
