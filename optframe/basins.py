@@ -57,8 +57,8 @@ class BasinMemory:
         if not sigma > 0:
             raise ValueError(f"basin memory: sigma must be positive, got {sigma!r}")
         width = np.asarray(upper, dtype=float) - np.asarray(lower, dtype=float)
-        self.origin = np.where(np.isfinite(lower), lower, 0.0)
-        self.scale = np.where(np.isfinite(width) & (width > 0), width, 1.0)
+        self.origin: np.ndarray = np.where(np.isfinite(lower), lower, 0.0)
+        self.scale: np.ndarray = np.where(np.isfinite(width) & (width > 0), width, 1.0)
         self.n = width.size
         self.sigma = float(sigma)
         self._points: list[np.ndarray] = []
@@ -68,7 +68,8 @@ class BasinMemory:
         return len(self._points)
 
     def _unit(self, x: np.ndarray) -> np.ndarray:
-        return (np.asarray(x, dtype=float) - self.origin) / self.scale
+        unit: np.ndarray = (np.asarray(x, dtype=float) - self.origin) / self.scale
+        return unit
 
     def add(self, x: np.ndarray | None, f: float | None = None) -> None:
         """Remember a start or end point of a local search and its value (``None``: unknown,

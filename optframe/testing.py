@@ -230,7 +230,8 @@ def _differences(fun: Callable[[np.ndarray], Any], X: np.ndarray, h: float) -> n
     F = np.asarray(fun(P.reshape(-1, n)))
     F = F.reshape(k, 4, n, *F.shape[1:])
     D = (-F[:, 0] + 8.0 * F[:, 1] - 8.0 * F[:, 2] + F[:, 3]) / (12.0 * h)  # (k, n, ...)
-    return np.moveaxis(D, 1, -1)
+    derivative: np.ndarray = np.moveaxis(D, 1, -1)
+    return derivative
 
 
 def check_gradient(problem: Problem | str, *, points: np.ndarray | None = None, k: int = 50, seed: int = 7,

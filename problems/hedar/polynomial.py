@@ -36,7 +36,10 @@ class Beale(HedarProblem):
             yield k, previous, power, c - x1 + x1 * power
 
     def _evaluate(self, X: np.ndarray) -> np.ndarray:
-        return sum(r * r for *_, r in self._terms(X))
+        total = np.zeros(len(X))  # 0 + r1^2 + r2^2 + r3^2, the same additions as sum() made
+        for *_, r in self._terms(X):
+            total = total + r * r
+        return total
 
     def _gradient(self, X: np.ndarray) -> np.ndarray:
         G = np.zeros_like(X)
