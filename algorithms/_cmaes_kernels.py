@@ -35,8 +35,18 @@ _TINY_NORM = 1e-300
 
 
 @numba.njit(cache=True)
-def sample(Z: np.ndarray, BD: np.ndarray, sigma: float, mean: np.ndarray, width: np.ndarray, lower: np.ndarray,
-           upper: np.ndarray, Y: np.ndarray, X: np.ndarray, d2: np.ndarray) -> bool:  # pragma: no cover - compiled
+def sample(
+    Z: np.ndarray,
+    BD: np.ndarray,
+    sigma: float,
+    mean: np.ndarray,
+    width: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    Y: np.ndarray,
+    X: np.ndarray,
+    d2: np.ndarray,
+) -> bool:  # pragma: no cover - compiled
     """Eqs. 38-40 in the unit cube and the repair: fills ``Y = Z (BD)^T`` (the steps ``y_k = B D
     z_k``), ``X`` (the projections of ``m + sigma y_k`` onto the cube, mapped to the box) and ``d2``
     (each sample's squared distance to its projection); True when a sample was repaired.
@@ -100,9 +110,21 @@ def _break_ties(order: np.ndarray, key: np.ndarray, tie: np.ndarray) -> None:  #
 
 @numba.njit(cache=True)
 def update_mean_and_paths(  # pragma: no cover - compiled
-        Y: np.ndarray, order: np.ndarray, w: np.ndarray, mean: np.ndarray, ps: np.ndarray, pc: np.ndarray,
-        invsqrtC: np.ndarray, sigma: float, cs: float, ps_factor: float, cc: float, pc_factor: float,
-        hsig_norm: float, hsig_limit: float) -> tuple[float, bool]:
+    Y: np.ndarray,
+    order: np.ndarray,
+    w: np.ndarray,
+    mean: np.ndarray,
+    ps: np.ndarray,
+    pc: np.ndarray,
+    invsqrtC: np.ndarray,
+    sigma: float,
+    cs: float,
+    ps_factor: float,
+    cc: float,
+    pc_factor: float,
+    hsig_norm: float,
+    hsig_limit: float,
+) -> tuple[float, bool]:
     """Eqs. 41, 43 and 45 in place from the ``mu`` best steps: ``m``, ``p_sigma`` and ``p_c``, whose
     update stalls while ``||p_sigma|| / hsig_norm >= hsig_limit`` (``h_sigma = 0``, Table 1's
     footnote); returns ``(||p_sigma||, h_sigma)``.
@@ -129,8 +151,17 @@ def update_mean_and_paths(  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def update_covariance(C: np.ndarray, Y: np.ndarray, order: np.ndarray, mw: np.ndarray, pc: np.ndarray,
-                      invsqrtC: np.ndarray, decay: float, cmu_n: float, w_neg: np.ndarray) -> None:  # pragma: no cover
+def update_covariance(
+    C: np.ndarray,
+    Y: np.ndarray,
+    order: np.ndarray,
+    mw: np.ndarray,
+    pc: np.ndarray,
+    invsqrtC: np.ndarray,
+    decay: float,
+    cmu_n: float,
+    w_neg: np.ndarray,
+) -> None:  # pragma: no cover
     """Eq. 47 in place: ``C <- decay C + c_1 p_c p_c^T + sum_i c_mu w°_i y_{i:lambda} y_{i:lambda}^T``.
 
     ``mw`` holds ``c_mu w_i`` for the ``mu`` best steps followed by room for the negative ones;
@@ -186,8 +217,9 @@ def decompose(C: np.ndarray, BD: np.ndarray, invsqrtC: np.ndarray) -> tuple[floa
 
 
 @numba.njit(cache=True)
-def coordinate_tests(mean: np.ndarray, sigma: float, C: np.ndarray, pc: np.ndarray, BD: np.ndarray, axis: int,
-                     tolx: float) -> tuple[bool, int]:  # pragma: no cover - compiled
+def coordinate_tests(
+    mean: np.ndarray, sigma: float, C: np.ndarray, pc: np.ndarray, BD: np.ndarray, axis: int, tolx: float
+) -> tuple[bool, int]:  # pragma: no cover - compiled
     """The tutorial's B.3 tests on coordinates: ``(tolx, no_effect)``. ``tolx``: ``sigma sqrt(C_ii)``
     and ``sigma |p_c,i|`` below ``tolx`` for every i. ``no_effect``: 1 when a tenth of ``sigma``
     along principal axis ``axis`` leaves the mean unchanged (``noeffectaxis``), 2 when a fifth of a

@@ -37,9 +37,13 @@ def initial_step(ev: Evaluator, fraction: float) -> np.ndarray | None:
 class BoxStepParams(NloptLocalParams):
     """NLopt local parameters plus the first step as a fraction of the box."""
 
-    step: float = param(STEP_FRACTION, "first step (trust-region radius or simplex size) as a fraction of each "
-                                       "variable's range (used when initial_step is None and the box is finite)",
-                        low=0, low_open=True)
+    step: float = param(
+        STEP_FRACTION,
+        "first step (trust-region radius or simplex size) as a fraction of each "
+        "variable's range (used when initial_step is None and the box is finite)",
+        low=0,
+        low_open=True,
+    )
 
 
 class BoxSizedStep(NloptLocal):

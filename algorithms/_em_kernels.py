@@ -82,8 +82,15 @@ def total_force(X: np.ndarray, f: np.ndarray, q: np.ndarray) -> np.ndarray:  # p
 
 
 @numba.njit(cache=True)
-def move(X: np.ndarray, F: np.ndarray, lam: np.ndarray, lower: np.ndarray, upper: np.ndarray,
-         Y: np.ndarray, moved: np.ndarray) -> int:  # pragma: no cover - compiled
+def move(
+    X: np.ndarray,
+    F: np.ndarray,
+    lam: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    Y: np.ndarray,
+    moved: np.ndarray,
+) -> int:  # pragma: no cover - compiled
     """Eq. 8 on rows ``1..m-1`` (row 0, the best point, stays): ``theta + lambda F/||F|| R_NG``.
 
     ``lambda_i F_k/||F|| R_NG,k`` is ``lambda_i |F_k|/||F|| (b_k - theta_k)`` with ``b_k`` the
@@ -123,8 +130,15 @@ def move(X: np.ndarray, F: np.ndarray, lam: np.ndarray, lower: np.ndarray, upper
 
 
 @numba.njit(cache=True)
-def step(X: np.ndarray, f: np.ndarray, lam: np.ndarray, lower: np.ndarray, upper: np.ndarray,
-         Y: np.ndarray, moved: np.ndarray) -> int:  # pragma: no cover - compiled
+def step(
+    X: np.ndarray,
+    f: np.ndarray,
+    lam: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    Y: np.ndarray,
+    moved: np.ndarray,
+) -> int:  # pragma: no cover - compiled
     """One EM iteration's arithmetic, Eqs. 6-8, in one call: the three kernels composed in
     compiled code, ``move(X, total_force(X, f, charges(f, n)), lam, lower, upper, Y, moved)``
     with ``n`` the dimension; returns the number of moved rows.
@@ -139,8 +153,18 @@ def step(X: np.ndarray, f: np.ndarray, lam: np.ndarray, lower: np.ndarray, upper
 
 
 @numba.njit(cache=True)
-def trial_points(X: np.ndarray, rows: np.ndarray, sign: np.ndarray, count: int, k: int, r: np.ndarray,
-                 length: float, lower: np.ndarray, upper: np.ndarray, Y: np.ndarray) -> None:  # pragma: no cover
+def trial_points(
+    X: np.ndarray,
+    rows: np.ndarray,
+    sign: np.ndarray,
+    count: int,
+    k: int,
+    r: np.ndarray,
+    length: float,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    Y: np.ndarray,
+) -> None:  # pragma: no cover
     """Fill ``Y[:count]`` with the trial points ``y = x`` with ``y_k = x_k + sign * lambda_2 * Length``
     (``lambda_2 = r[t]``), projected onto the box, for the points ``x = X[rows[t]]``.
     """
@@ -152,8 +176,9 @@ def trial_points(X: np.ndarray, rows: np.ndarray, sign: np.ndarray, count: int, 
 
 
 @numba.njit(cache=True)
-def accept_trials(X: np.ndarray, f: np.ndarray, rows: np.ndarray, sign: np.ndarray, count: int,
-                  Y: np.ndarray, fy: np.ndarray) -> int:  # pragma: no cover - compiled
+def accept_trials(
+    X: np.ndarray, f: np.ndarray, rows: np.ndarray, sign: np.ndarray, count: int, Y: np.ndarray, fy: np.ndarray
+) -> int:  # pragma: no cover - compiled
     """A trial that improves ``f`` replaces its point (in place) and ends that point's trials;
     the others stay in ``rows`` and ``sign``, compacted in order. Returns how many still try.
     """

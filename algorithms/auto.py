@@ -32,23 +32,49 @@ ProbeChoice = Literal["scan", "powell", "off"]
 
 @dataclass(frozen=True)
 class AutoParams(Params):
-    local: LocalChoice = param("auto", "the local stage (auto: bfgs with an analytic gradient, lm with residuals, "
-                                       "lbfgsb on a smooth problem, bobyqa on a non-smooth one, else descent)")
-    explorer: GlobalChoice = param("auto", "the restarted global stage (auto: cmaes, optframe's own CMA-ES with "
-                                           "active covariance updates; cma: pycma's; em: EM sized by optframe.sizing)")
-    probe: ProbeChoice = param("scan", "begin with a sample, then an axis scan (scan) or a Powell pass (powell) and "
-                                       "the local stage; off: go straight to the restarts")
-    local_share: float = param(LOCAL_SHARE, "the largest share of the budget one local search may spend",
-                               low=0, high=1, low_open=True)
-    sample: int = param(3, "points per dimension of the sample that picks a local search's start (at least 20, "
-                            "at most 5 % of the budget; one point with an analytic gradient)", low=1)
-    first: bool = param(True, "begin with the local stage from the start point (the box centre without one), "
-                              "before any sample")
+    local: LocalChoice = param(
+        "auto",
+        "the local stage (auto: bfgs with an analytic gradient, lm with residuals, "
+        "lbfgsb on a smooth problem, bobyqa on a non-smooth one, else descent)",
+    )
+    explorer: GlobalChoice = param(
+        "auto",
+        "the restarted global stage (auto: cmaes, optframe's own CMA-ES with "
+        "active covariance updates; cma: pycma's; em: EM sized by optframe.sizing)",
+    )
+    probe: ProbeChoice = param(
+        "scan",
+        "begin with a sample, then an axis scan (scan) or a Powell pass (powell) and "
+        "the local stage; off: go straight to the restarts",
+    )
+    local_share: float = param(
+        LOCAL_SHARE, "the largest share of the budget one local search may spend", low=0, high=1, low_open=True
+    )
+    sample: int = param(
+        3,
+        "points per dimension of the sample that picks a local search's start (at least 20, "
+        "at most 5 % of the budget; one point with an analytic gradient)",
+        low=1,
+    )
+    first: bool = param(
+        True, "begin with the local stage from the start point (the box centre without one), before any sample"
+    )
 
 
-def plan(n: int, budget: float, *, has_gradient: bool, has_residuals: bool = False, smooth: bool | None = None,
-         local: str = "auto", explorer: str = "auto", probe: str = "scan", local_share: float = LOCAL_SHARE,
-         sample_per_dim: int = 3, first: bool = True) -> str:
+def plan(
+    n: int,
+    budget: float,
+    *,
+    has_gradient: bool,
+    has_residuals: bool = False,
+    smooth: bool | None = None,
+    local: str = "auto",
+    explorer: str = "auto",
+    probe: str = "scan",
+    local_share: float = LOCAL_SHARE,
+    sample_per_dim: int = 3,
+    first: bool = True,
+) -> str:
     """The spec ``auto`` runs on an ``n``-dimensional box with ``budget`` evaluations.
 
     0. **First descent** (``first=True``): the local stage from the start point handed over (the
@@ -96,8 +122,7 @@ def plan(n: int, budget: float, *, has_gradient: bool, has_residuals: bool = Fal
     if probe != "off":
         grid = int(min(64, max(8, local_share * budget / n - 30)))  # a sweep costs about local_share of the budget
         scan = f"axis_scan(grid={grid}, polish=10, budget={cap})" if probe == "scan" else f"powell(budget={cap})"
-        steps.append(f"sample(batch={sample})>{_search(refine, cap)}>{scan}"
-                     f">{_search(refine, cap)}")
+        steps.append(f"sample(batch={sample})>{_search(refine, cap)}>{scan}>{_search(refine, cap)}")
     # each restart: the global stage (fresh), the local stage from its best point, then an MLSL
     # step: a fresh uniform sample and the local stage from its best point, both skipped near known basins
     mlsl = f"sample(batch={sample})>{_search(refine, cap)}"
@@ -114,8 +139,7 @@ def _restarts(explore: str, refine: str, cap: int, mlsl: str) -> str:
         return f"({stage}>{_search(refine, cap)}>{mlsl})*(grow=2)"
     # EM's forces cost O(m^2 n): its population doubles up to 160 points only
     multi = "bobyqa" if refine == "descent" else refine  # (a composite stage has no top=)
-    return (f"(em(m=auto, max_iter=auto)>{multi}(top=3, memory=True, budget={cap})>{mlsl})"
-            "*(grow=2, max_population=160)")
+    return f"(em(m=auto, max_iter=auto)>{multi}(top=3, memory=True, budget={cap})>{mlsl})*(grow=2, max_population=160)"
 
 
 def _local(choice: str, has_gradient: bool, has_residuals: bool, smooth: bool | None) -> str:
@@ -162,13 +186,23 @@ class Auto(CompositeStage[AutoParams]):
     def plan_for(self, problem: Problem, max_evals: float | None) -> str:
         """The spec this stage runs on ``problem`` with ``max_evals`` evaluations left."""
         p = self.params
-        return plan(problem.n, math.inf if max_evals is None else max_evals, has_gradient=problem.has_gradient,
-                    has_residuals=problem.has_residuals, smooth=getattr(problem, "smooth", None),
-                    local=p.local, explorer=p.explorer, probe=p.probe, local_share=p.local_share,
-                    sample_per_dim=p.sample, first=p.first)
+        return plan(
+            problem.n,
+            math.inf if max_evals is None else max_evals,
+            has_gradient=problem.has_gradient,
+            has_residuals=problem.has_residuals,
+            smooth=getattr(problem, "smooth", None),
+            local=p.local,
+            explorer=p.explorer,
+            probe=p.probe,
+            local_share=p.local_share,
+            sample_per_dim=p.sample,
+            first=p.first,
+        )
 
-    def run_in(self, run: RunContext, start: Start,
-               rng: np.random.Generator) -> tuple[Outcome | None, list[Result], bool]:
+    def run_in(
+        self, run: RunContext, start: Start, rng: np.random.Generator
+    ) -> tuple[Outcome | None, list[Result], bool]:
         ev = run.evaluator
         chain = Chain.from_spec(self.plan_for(ev.problem, ev.remaining))
         outcome, results, stopped, _ = run_items(chain, run, start, rng)

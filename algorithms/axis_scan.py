@@ -18,8 +18,9 @@ from optframe.result import Stopping
 class AxisScanParams(Params):
     grid: int | None = param(None, "grid points per axis (None: from the budget, see AxisScan)", low=3)
     max_iter: int = param(2, "sweeps over all coordinates", low=1)
-    share: float = param(0.1, "with grid=None: the share of the budget left one sweep may spend", low=0, high=1,
-                         low_open=True)
+    share: float = param(
+        0.1, "with grid=None: the share of the budget left one sweep may spend", low=0, high=1, low_open=True
+    )
     polish: int = param(20, "evaluations of each bounded Brent search around a grid minimum", low=0)
     candidates: int = param(3, "grid minima polished per axis (the best ones of the grid's local minima)", low=1)
     ftol: float = param(1e-12, "stop when a sweep lowers f by <= ftol * max(1, |f|)", low=0)
@@ -93,8 +94,12 @@ class AxisScan(Algorithm[AxisScanParams]):
         # the grid's best local minima: the global one along the axis may sit in a narrow basin
         # whose grid point is up its wall, so a few candidates are polished, not only the best
         for j in _grid_minima(values, self.params.candidates):
-            res = minimize_scalar(along, bounds=(t[max(j - 1, 0)], t[min(j + 1, grid - 1)]), method="bounded",
-                                  options={"maxiter": self.params.polish, "xatol": 1e-12 * max(1.0, hi - lo)})
+            res = minimize_scalar(
+                along,
+                bounds=(t[max(j - 1, 0)], t[min(j + 1, grid - 1)]),
+                method="bounded",
+                options={"maxiter": self.params.polish, "xatol": 1e-12 * max(1.0, hi - lo)},
+            )
             if res.fun < fx:
                 x = x.copy()
                 x[i] = min(max(float(res.x), lo), hi)

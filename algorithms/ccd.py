@@ -24,8 +24,9 @@ class CCDParams(Params):
     ftol: float = param(1e-12, "stop when a sweep lowers f by <= ftol * max(1, |f|)", low=0)
     xatol: float = param(1e-9, "absolute tolerance of each 1-D bounded minimisation", low=0, low_open=True)
     maxfun: int = param(100, "evaluations per 1-D minimisation", low=1)
-    radius: float = param(1.0, "half-width (times max(1, |x_i|)) of the 1-D search along an unbounded variable",
-                          low=0, low_open=True)
+    radius: float = param(
+        1.0, "half-width (times max(1, |x_i|)) of the 1-D search along an unbounded variable", low=0, low_open=True
+    )
     use_hook: bool = param(True, "use the problem's closed-form ccd_update(x, i) when it offers one")
 
 
@@ -98,12 +99,17 @@ class CCD(Algorithm[CCDParams]):
                 return x, f
             fy = ev(y)
         else:
+
             def along(t: float) -> float:
                 y[i] = min(max(t, lo), hi)  # Brent stays inside; this only removes rounding
                 return ev(y)
 
-            res = minimize_scalar(along, bounds=(lo, hi), method="bounded",
-                                  options={"xatol": self.params.xatol, "maxiter": self.params.maxfun})
+            res = minimize_scalar(
+                along,
+                bounds=(lo, hi),
+                method="bounded",
+                options={"xatol": self.params.xatol, "maxiter": self.params.maxfun},
+            )
             y[i] = min(max(float(res.x), lo), hi)
             fy = float(res.fun)
         return (y, fy) if fy < f else (x, f)

@@ -73,9 +73,15 @@ from . import _cmaes_kernels as kernels
 
 #: The termination rules -> optframe stop reasons (as the pycma stage maps pycma's keys).
 _REASONS = {
-    "tolfun": "ftol", "tolx": "xtol", "tolstagnation": "stalled", "conditioncov": "stalled",
-    "noeffectaxis": "stalled", "noeffectcoord": "stalled", "tolupsigma": "stalled",
-    "tolflatfitness": "stalled", "maxiter": "max_iter",
+    "tolfun": "ftol",
+    "tolx": "xtol",
+    "tolstagnation": "stalled",
+    "conditioncov": "stalled",
+    "noeffectaxis": "stalled",
+    "noeffectcoord": "stalled",
+    "tolupsigma": "stalled",
+    "tolflatfitness": "stalled",
+    "maxiter": "max_iter",
 }
 #: Condition number of C above which the run ends (the tutorial's B.3, pycma's ``conditioncov``).
 MAX_CONDITION = 1e14
@@ -87,17 +93,22 @@ FLAT_GENERATIONS = 10
 
 @dataclass(frozen=True)
 class CMAESParams(Params):
-    sigma0: float = param(0.2, "initial step size sigma_0 as a fraction of each variable's range",
-                          low=0, high=1, low_open=True)
-    popsize: int | None = param(None, "population size lambda (None: 4 + floor(3 ln n), the tutorial's default)",
-                                low=2)
+    sigma0: float = param(
+        0.2, "initial step size sigma_0 as a fraction of each variable's range", low=0, high=1, low_open=True
+    )
+    popsize: int | None = param(None, "population size lambda (None: 4 + floor(3 ln n), the tutorial's default)", low=2)
     max_iter: int | None = param(None, "generation cap (None: only the stage's own termination rules)", low=1)
-    tolfun: float = param(1e-11, "end when the recent best values and the generation's values span less than this",
-                          low=0)
-    active: bool = param(False, "active CMA: negative recombination weights for the worst steps in the "
-                                "covariance update (the tutorial's Eqs. 46, 53)")
-    tolx: float = param(1e-11, "end when sigma times every sqrt(C_ii) and |p_c,i| (in the unit cube) is below this",
-                        low=0)
+    tolfun: float = param(
+        1e-11, "end when the recent best values and the generation's values span less than this", low=0
+    )
+    active: bool = param(
+        False,
+        "active CMA: negative recombination weights for the worst steps in the "
+        "covariance update (the tutorial's Eqs. 46, 53)",
+    )
+    tolx: float = param(
+        1e-11, "end when sigma times every sqrt(C_ii) and |p_c,i| (in the unit cube) is below this", low=0
+    )
 
 
 class CMAES(Algorithm[CMAESParams]):
@@ -181,14 +192,27 @@ class _Strategy:
             self.ev.iteration()
             stop = self._termination(f, order)
             if stop:
-                return self._outcome(stop, f"{stop} after {self.generation} generations of {self.lam} "
-                                           f"(sigma = {self.sigma:.3g}, best f = {self.best_f:.6g})")
+                return self._outcome(
+                    stop,
+                    f"{stop} after {self.generation} generations of {self.lam} "
+                    f"(sigma = {self.sigma:.3g}, best f = {self.best_f:.6g})",
+                )
 
     def _generation(self) -> tuple[np.ndarray, np.ndarray]:
         """Sample (Eqs. 38-40), repair onto the cube, evaluate, rank with the distance penalty."""
         X = np.empty((self.lam, self.n))  # a fresh array: the last generation is handed over
-        repaired = kernels.sample(self.rng.standard_normal((self.lam, self.n)), self.BD, self.sigma, self.mean,
-                                  self.width, self.lower, self.upper, self.Y, X, self.d2)
+        repaired = kernels.sample(
+            self.rng.standard_normal((self.lam, self.n)),
+            self.BD,
+            self.sigma,
+            self.mean,
+            self.width,
+            self.lower,
+            self.upper,
+            self.Y,
+            X,
+            self.d2,
+        )
         f = self.ev.batch(X)
         self.last = (X, f)
         i = int(f.argmin())
@@ -203,23 +227,39 @@ class _Strategy:
         if not (w < 0).any():
             return np.zeros(lam - mu)
         mueff_neg = float(w.sum()) ** 2 / float(w @ w)  # Eq. 51
-        alpha = min(1 + c1 / cmu,  # alpha_mu^-, Eq. 50
-                    1 + 2 * mueff_neg / (self.mueff + 2),  # alpha_mueff^-, Eq. 51
-                    (1 - c1 - cmu) / (n * cmu))  # alpha_posdef^-, Eq. 52
+        alpha = min(
+            1 + c1 / cmu,  # alpha_mu^-, Eq. 50
+            1 + 2 * mueff_neg / (self.mueff + 2),  # alpha_mueff^-, Eq. 51
+            (1 - c1 - cmu) / (n * cmu),
+        )  # alpha_posdef^-, Eq. 52
         return alpha * w / float(np.abs(w).sum())  # Eq. 53, the negative case
 
     def _update(self, order: np.ndarray) -> None:
         """Mean, step size and covariance from the ranked steps (Eqs. 41-47)."""
         cs, cc = self.cs, self.cc
         hsig_norm = math.sqrt(1 - (1 - cs) ** (2 * (self.generation + 1)))
-        norm_ps, hsig = kernels.update_mean_and_paths(self.Y, order, self.w, self.mean, self.ps, self.pc,
-                                                      self.invsqrtC, self.sigma, cs, self.ps_factor, cc,
-                                                      self.pc_factor, hsig_norm, self.hsig_limit)
+        norm_ps, hsig = kernels.update_mean_and_paths(
+            self.Y,
+            order,
+            self.w,
+            self.mean,
+            self.ps,
+            self.pc,
+            self.invsqrtC,
+            self.sigma,
+            cs,
+            self.ps_factor,
+            cc,
+            self.pc_factor,
+            hsig_norm,
+            self.hsig_limit,
+        )
         self.sigma *= math.exp(cs / self.ds * (norm_ps / self.chi_n - 1))  # Eq. 44
         delta = 0.0 if hsig else cc * (2 - cc)  # delta(h_sigma), the footnote of Eq. 47
         decay = 1 + self.c1 * delta - self.c1 - self.cmu * self.w_sum  # Eq. 47 (sum w = 1 without active weights)
-        kernels.update_covariance(self.C, self.Y, order, self.mw, self.pc, self.invsqrtC, decay, self.cmu * self.n,
-                                  self.w_neg)
+        kernels.update_covariance(
+            self.C, self.Y, order, self.mw, self.pc, self.invsqrtC, decay, self.cmu * self.n, self.w_neg
+        )
         if self.generation - self.eigen_at >= self.eigen_every:
             self.eigen_at = self.generation
             self.dmax, self.condition = kernels.decompose(self.C, self.BD, self.invsqrtC)
@@ -243,15 +283,17 @@ class _Strategy:
             hist = self.best_hist[-recent:]
             if max(max(hist), worst) - min(min(hist), best) < self.p.tolfun:
                 return "tolfun"
-        tolx, no_effect = kernels.coordinate_tests(self.mean, self.sigma, self.C, self.pc, self.BD, gen % n,
-                                                   self.p.tolx)
+        tolx, no_effect = kernels.coordinate_tests(
+            self.mean, self.sigma, self.C, self.pc, self.BD, gen % n, self.p.tolx
+        )
         if tolx:
             return "tolx"
         window = 120 + int(math.ceil(30 * n / lam))
         if gen > window:
             best_h, median_h = self.best_hist, self.median_hist
-            if (median(best_h[-20:]) >= median(best_h[-window:-window + 20])
-                    and median(median_h[-20:]) >= median(median_h[-window:-window + 20])):
+            if median(best_h[-20:]) >= median(best_h[-window : -window + 20]) and median(median_h[-20:]) >= median(
+                median_h[-window : -window + 20]
+            ):
                 return "tolstagnation"
             del best_h[:-window], median_h[:-window]
         if self.condition > MAX_CONDITION:

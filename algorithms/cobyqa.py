@@ -20,8 +20,9 @@ from .peers.scipy_local import LocalParams
 @dataclass(frozen=True)
 class CobyqaParams(LocalParams):
     maxeval: int | None = param(None, "the stage's own evaluation cap (None: only the run's budget)", low=1)
-    step: float = param(STEP_FRACTION, "first trust-region radius as a fraction of each variable's range", low=0,
-                        low_open=True)
+    step: float = param(
+        STEP_FRACTION, "first trust-region radius as a fraction of each variable's range", low=0, low_open=True
+    )
     final_radius: float = param(1e-8, "final trust-region radius (in the box scaled to [-1, 1])", low=0, low_open=True)
 
 
@@ -45,13 +46,18 @@ class Cobyqa(ScipyAlgorithm[CobyqaParams]):
         p = self.params
         x0 = start_point(obj.ev, start)
         finite = bool(np.all(np.isfinite(obj.lower)) and np.all(np.isfinite(obj.upper)))
-        options: dict[str, Any] = {"scale": finite, "initial_tr_radius": 2 * p.step if finite else 1.0,
-                                   "final_tr_radius": p.final_radius, "maxfev": p.maxeval or 2**31 - 1}
+        options: dict[str, Any] = {
+            "scale": finite,
+            "initial_tr_radius": 2 * p.step if finite else 1.0,
+            "final_tr_radius": p.final_radius,
+            "maxfev": p.maxeval or 2**31 - 1,
+        }
         cap = stopping.iteration_cap(p.max_iter)
         if cap is not None:
             options["maxiter"] = cap
-        return minimize(obj.fun, x0, method="COBYQA", bounds=self.bounds(obj), options=options,
-                        callback=self.iterate(obj))
+        return minimize(
+            obj.fun, x0, method="COBYQA", bounds=self.bounds(obj), options=options, callback=self.iterate(obj)
+        )
 
     def _reason(self, res: Any) -> str:
         # scipy's COBYQA status: 0 radius, 1 target, 5 maxfev, 6 maxiter; others are failures

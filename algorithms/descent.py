@@ -34,10 +34,16 @@ from optframe.result import Result
 
 @dataclass(frozen=True)
 class DescentParams(Params):
-    cap: int | None = param(None, "evaluations the stage may spend, both parts together (None: no cap of "
-                                  "its own; the run's budget ends it)", low=1)
-    remember: bool = param(True, "basin memory: skip the stage when its start lies near a start or end point "
-                                 "of an earlier local search at least as good (optframe.basins)")
+    cap: int | None = param(
+        None,
+        "evaluations the stage may spend, both parts together (None: no cap of its own; the run's budget ends it)",
+        low=1,
+    )
+    remember: bool = param(
+        True,
+        "basin memory: skip the stage when its start lies near a start or end point "
+        "of an earlier local search at least as good (optframe.basins)",
+    )
 
 
 class Descent(CompositeStage[DescentParams]):
@@ -53,11 +59,13 @@ class Descent(CompositeStage[DescentParams]):
         opts = ", ".join(o for o in (f"budget={cap}" if cap else "", "memory=True" if memory else "") if o)
         return Chain.from_spec(f"{name}({opts})" if opts else name)
 
-    def run_in(self, run: RunContext, start: Start,
-               rng: np.random.Generator) -> tuple[Outcome | None, list[Result], bool]:
+    def run_in(
+        self, run: RunContext, start: Start, rng: np.random.Generator
+    ) -> tuple[Outcome | None, list[Result], bool]:
         cap = self.params.cap
-        outcome, results, stopped, handed = run_items(self._part("scipy:lbfgsb", self.params.remember, cap),
-                                                      run, start, rng)
+        outcome, results, stopped, handed = run_items(
+            self._part("scipy:lbfgsb", self.params.remember, cap), run, start, rng
+        )
         last = results[-1] if results else None
         left = None if cap is None or last is None else cap - last.nfev
         if stopped or last is None or last.nfev == 0 or last.stop_reason == "gtol" or left == 0:

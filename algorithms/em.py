@@ -17,8 +17,7 @@ from optframe.sizing import DEFAULT_SHARE, iterations, population
 from . import _em_kernels
 from ._em_kernels import charges, total_force
 
-__all__ = ["EM", "EMParams", "best_first", "charges", "initial_population", "iterate", "local_search",
-           "total_force"]
+__all__ = ["EM", "EMParams", "best_first", "charges", "initial_population", "iterate", "local_search", "total_force"]
 
 #: Birbil & Fang's rule of thumb quoted in the paper's Sec. 2.5: 25 iterations per dimension.
 ITERATIONS_PER_DIMENSION = 25
@@ -27,19 +26,29 @@ ITERATIONS_PER_DIMENSION = 25
 @dataclass(frozen=True)
 class EMParams(Params):
     m: int | Literal["auto"] = param(
-        10, "m: population size (number of sample points, Sec. 2.1; the paper uses 10); 'auto': "
-            "max(10, 4 + floor(3 ln n)) (optframe.sizing)", low=2)
+        10,
+        "m: population size (number of sample points, Sec. 2.1; the paper uses 10); 'auto': "
+        "max(10, 4 + floor(3 ln n)) (optframe.sizing)",
+        low=2,
+    )
     max_iter: int | None | Literal["auto"] = param(
-        30, "iterations (the paper: 30, or 100 for Trid(6) and Michalewicz(5)); None: 25 n (Sec. 2.5); "
-            "'auto': 25 n capped at `share` of the budget left (optframe.sizing)", low=1)
-    share: float = param(DEFAULT_SHARE, "the share of the budget left that max_iter='auto' may spend",
-                         low=0, high=1, low_open=True)
+        30,
+        "iterations (the paper: 30, or 100 for Trid(6) and Michalewicz(5)); None: 25 n (Sec. 2.5); "
+        "'auto': 25 n capped at `share` of the budget left (optframe.sizing)",
+        low=1,
+    )
+    share: float = param(
+        DEFAULT_SHARE, "the share of the budget left that max_iter='auto' may spend", low=0, high=1, low_open=True
+    )
     target: float | None = param(
-        None, "stage target: end EM (only EM, not the run) once the best f <= target (the IK protocol: 0.1)")
+        None, "stage target: end EM (only EM, not the run) once the best f <= target (the IK protocol: 0.1)"
+    )
     local_search: Literal["off", "best", "all"] = param(
-        "off", "Birbil & Fang's local search: off (the paper's runs), on the best point, or on all points")
-    delta: float = param(1e-3, "delta: local-search step length as a fraction of max_k (u_k - l_k)",
-                         low=0, low_open=True)
+        "off", "Birbil & Fang's local search: off (the paper's runs), on the best point, or on all points"
+    )
+    delta: float = param(
+        1e-3, "delta: local-search step length as a fraction of max_k (u_k - l_k)", low=0, low_open=True
+    )
     lsiter: int = param(10, "LSITER: trial points per coordinate in the local search", low=1)
 
 
@@ -147,8 +156,9 @@ class EM(Algorithm[EMParams]):
         return Outcome(reason, message, population=X.copy(), population_f=f.copy())
 
 
-def initial_population(evaluator: Evaluator, start: Start, m: int,
-                       rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def initial_population(
+    evaluator: Evaluator, start: Start, m: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
     """Eq. 5: ``m`` points, the given start points first (best first), the rest uniform in the box.
 
     Returns the population ``(m, n)`` and its values ``(m,)``; known start values are reused.
@@ -159,7 +169,7 @@ def initial_population(evaluator: Evaluator, start: Start, m: int,
         f = evaluator.batch(X)
     else:
         known = np.asarray(ranked.values[:m], dtype=float)
-        f = np.concatenate([known, evaluator.batch(X[known.size:])])
+        f = np.concatenate([known, evaluator.batch(X[known.size :])])
     best_first(X, f)
     return X, f
 
@@ -199,8 +209,15 @@ def iterate(evaluator: Evaluator, X: np.ndarray, f: np.ndarray, rng: np.random.G
     return Y
 
 
-def local_search(evaluator: Evaluator, X: np.ndarray, f: np.ndarray, rng: np.random.Generator,
-                 length: float, lsiter: int, all_points: bool) -> None:
+def local_search(
+    evaluator: Evaluator,
+    X: np.ndarray,
+    f: np.ndarray,
+    rng: np.random.Generator,
+    length: float,
+    lsiter: int,
+    all_points: bool,
+) -> None:
     """Birbil & Fang's ``Local(LSITER, delta)`` in place, on all points or only the best.
 
     Coordinate by coordinate: one random direction per point, then up to ``lsiter`` trial

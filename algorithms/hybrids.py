@@ -14,8 +14,8 @@ from optframe.registry import Alias
 EM_MDFP = Alias(
     "em(m=10, max_iter=30)>mdfp",
     doc="EM-MDFP of Yin, Wang & Wei (2011), Tables 2-3: EM (m = 10, 30 iterations, Eqs. 5-8) then "
-        "MDFP (Steps 1-17, lambda ~ U(0, 1), epsilon = 1e-6). For Trid(6) and Michalewicz(5) the "
-        "paper uses 100 EM iterations: em(m=10, max_iter=100)>mdfp.",
+    "MDFP (Steps 1-17, lambda ~ U(0, 1), epsilon = 1e-6). For Trid(6) and Michalewicz(5) the "
+    "paper uses 100 EM iterations: em(m=10, max_iter=100)>mdfp.",
 )
 
 #: The paper's inverse-kinematics protocol (Sec. 3.2, Example 1): EM stops at e < 0.1 instead of
@@ -23,7 +23,7 @@ EM_MDFP = Alias(
 EM_MDFP_IK = Alias(
     "em(m=10, max_iter=None, target=0.1)>mdfp",
     doc="EM-MDFP for inverse kinematics (Yin, Wang & Wei 2011, Sec. 3.2): EM (m = 10) until its best "
-        "error is <= 0.1 (at most 25 n iterations), then MDFP (lambda ~ U(0, 1), epsilon = 1e-6).",
+    "error is <= 0.1 (at most 25 n iterations), then MDFP (lambda ~ U(0, 1), epsilon = 1e-6).",
 )
 
 __all__ = ["EM_MDFP", "EM_MDFP_IK"]

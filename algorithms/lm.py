@@ -16,8 +16,9 @@ from optframe.result import Stopping
 @dataclass(frozen=True)
 class LMParams(Params):
     max_iter: int | None = param(200, "iterations (accepted or rejected steps); None: until another rule stops", low=1)
-    mu0: float = param(1e-3, "initial damping, relative to the largest diagonal entry of the model Hessian",
-                       low=0, low_open=True)
+    mu0: float = param(
+        1e-3, "initial damping, relative to the largest diagonal entry of the model Hessian", low=0, low_open=True
+    )
     up: float = param(4.0, "damping factor after a rejected step", low=1, low_open=True)
     down: float = param(0.25, "damping factor after an accepted step", low=0, high=1, low_open=True, high_open=True)
     gtol: float = param(1e-12, "stop when the projected ||grad f||_inf <= gtol (grad f = 2 J^T r)", low=0)
@@ -130,8 +131,15 @@ class LevenbergMarquardt(Algorithm[LMParams]):
         return ~held
 
     @staticmethod
-    def _trial(ev: Evaluator, x: np.ndarray, H: np.ndarray, G: np.ndarray, mu: float,
-               periodic: np.ndarray | None, free: np.ndarray) -> np.ndarray | None:
+    def _trial(
+        ev: Evaluator,
+        x: np.ndarray,
+        H: np.ndarray,
+        G: np.ndarray,
+        mu: float,
+        periodic: np.ndarray | None,
+        free: np.ndarray,
+    ) -> np.ndarray | None:
         Hf = H[np.ix_(free, free)]
         Hf[np.diag_indices_from(Hf)] += mu
         try:

@@ -17,12 +17,16 @@ from .quasi_newton import DFP_UPDATE, FixedStep, QuasiNewton
 @dataclass(frozen=True)
 class MDFPParams(Params):
     step: float | None = param(
-        None, "lambda: the fixed step (Step 3); None: drawn once per run from U(0, 1)", low=0, low_open=True)
+        None, "lambda: the fixed step (Step 3); None: drawn once per run from U(0, 1)", low=0, low_open=True
+    )
     gtol: float = param(1e-6, "epsilon: stop when ||g|| < epsilon (Steps 1, 8)", low=0, low_open=True)
     max_iter: int | None = param(10_000, "iteration cap (a safeguard: the paper has none); None: none", low=1)
     curvature: bool = param(True, "safeguard: skip the Step 13 update when p^T q <= 0 (Eq. 14)")
-    project: bool = param(True, "safeguard: project x_(k+1) onto the bounds (a zero projected step resets H = I); "
-                                "off: leaving the box ends the run")
+    project: bool = param(
+        True,
+        "safeguard: project x_(k+1) onto the bounds (a zero projected step resets H = I); "
+        "off: leaving the box ends the run",
+    )
     faithful: bool = param(False, "reproduce Steps 1-17 as printed: turns curvature and project off")
 
 

@@ -54,9 +54,27 @@ from .hessian_updates import (
 from .step_rules import FixedStep, Step, StepFailure, WolfeLineSearch, max_feasible_step
 
 # The update rules and step rules live in their own modules; they are re-exported here.
-__all__ = ["BFGS_UPDATE", "DFP_UPDATE", "UPDATES", "BFGSUpdate", "DFPUpdate", "FixedStep", "InverseHessianUpdate",
-           "LineSearchMethod", "LineSearchParams", "QuasiNewton", "Step", "StepFailure", "WolfeLineSearch",
-           "bfgs_from", "bfgs_update", "dfp_from", "dfp_update", "max_feasible_step", "start_point"]
+__all__ = [
+    "BFGS_UPDATE",
+    "DFP_UPDATE",
+    "UPDATES",
+    "BFGSUpdate",
+    "DFPUpdate",
+    "FixedStep",
+    "InverseHessianUpdate",
+    "LineSearchMethod",
+    "LineSearchParams",
+    "QuasiNewton",
+    "Step",
+    "StepFailure",
+    "WolfeLineSearch",
+    "bfgs_from",
+    "bfgs_update",
+    "dfp_from",
+    "dfp_update",
+    "max_feasible_step",
+    "start_point",
+]
 
 
 # --------------------------------------------------------------------- the loop
@@ -127,8 +145,11 @@ class QuasiNewton:
                 return Outcome("max_iter", f"{k} steps, ||g|| = {gnorm:.3g}{_skips(skipped)}")
             d = -np.dot(H, g) if free is None else feasible_direction(H, g, x, lower, upper, free)  # Steps 6, 14
             if not all_finite(d):
-                return Outcome("nonfinite", f"the search direction is not finite after {k} steps "
-                                            "(H overflowed, or Step 13 divided by p^T q = 0)")
+                return Outcome(
+                    "nonfinite",
+                    f"the search direction is not finite after {k} steps "
+                    "(H overflowed, or Step 13 divided by p^T q = 0)",
+                )
             trial = self.step(ev, x, f, g, d, free)  # Step 9 (and 10)
             if isinstance(trial, StepFailure):
                 if self.restart and not identity:
@@ -177,8 +198,9 @@ def direction(H: np.ndarray, g: np.ndarray, free: np.ndarray | None) -> np.ndarr
     return d
 
 
-def feasible_direction(H: np.ndarray, g: np.ndarray, x: np.ndarray, lower: np.ndarray, upper: np.ndarray,
-                       free: np.ndarray) -> np.ndarray:
+def feasible_direction(
+    H: np.ndarray, g: np.ndarray, x: np.ndarray, lower: np.ndarray, upper: np.ndarray, free: np.ndarray
+) -> np.ndarray:
     """:func:`direction` on the free variables, also fixing any free variable at a bound that
     ``d`` would push out of the box (so the feasible step is positive). ``-H_FF g_F`` stays a
     descent direction for every free set because a principal block of a positive definite
@@ -199,8 +221,11 @@ def _skips(skipped: int) -> str:
 
 def require_cap(name: str, cap: int | None, ev: Evaluator) -> None:
     """Deprecated: use :func:`optframe.algorithm.require_stop_rule` ``(evaluator, name, cap)``."""
-    warnings.warn("quasi_newton.require_cap is deprecated: use optframe.algorithm.require_stop_rule",
-                  DeprecationWarning, stacklevel=2)
+    warnings.warn(
+        "quasi_newton.require_cap is deprecated: use optframe.algorithm.require_stop_rule",
+        DeprecationWarning,
+        stacklevel=2,
+    )
     require_stop_rule(ev, name, cap)
 
 
@@ -211,10 +236,17 @@ class LineSearchParams(Params):
 
     gtol: float = param(1e-6, "epsilon: stop when the projected gradient norm is below it", low=0, low_open=True)
     max_iter: int | None = param(1000, "iteration cap; None: none (then a budget or time limit is needed)", low=1)
-    c1: float = param(1e-4, "c1: sufficient-decrease constant of the Wolfe conditions", low=0, high=1,
-                      low_open=True, high_open=True)
-    c2: float = param(0.9, "c2: curvature constant of the strong Wolfe conditions (c1 < c2 < 1)", low=0, high=1,
-                      low_open=True, high_open=True)
+    c1: float = param(
+        1e-4, "c1: sufficient-decrease constant of the Wolfe conditions", low=0, high=1, low_open=True, high_open=True
+    )
+    c2: float = param(
+        0.9,
+        "c2: curvature constant of the strong Wolfe conditions (c1 < c2 < 1)",
+        low=0,
+        high=1,
+        low_open=True,
+        high_open=True,
+    )
     max_ls: int = param(20, "trial points per line search (each costs one f and one gradient)", low=1)
     scale_h0: bool = param(True, "scale H = I by p^T q / q^T q before the first update (N&W Eq. 6.20)")
 
@@ -224,8 +256,14 @@ class LineSearchParams(Params):
             raise ParameterError(f"{type(self).__qualname__}: need c1 < c2, got c1 = {self.c1!r}, c2 = {self.c2!r}")
 
 
-def run_line_search_method(name: str, update: InverseHessianUpdate, params: LineSearchParams,
-                           evaluator: Evaluator, start: Start, stopping: Stopping) -> Outcome:
+def run_line_search_method(
+    name: str,
+    update: InverseHessianUpdate,
+    params: LineSearchParams,
+    evaluator: Evaluator,
+    start: Start,
+    stopping: Stopping,
+) -> Outcome:
     """DFP or BFGS: the shared loop with a Wolfe line search, the active set, the curvature
     safeguard and a restart from ``H = I`` when a line search fails.
 

@@ -44,8 +44,9 @@ class FixedStep:
     lam: float
     project: bool = True
 
-    def __call__(self, ev: Evaluator, x: np.ndarray, f: float, g: np.ndarray, d: np.ndarray,
-                 free: np.ndarray | None) -> Step | StepFailure:
+    def __call__(
+        self, ev: Evaluator, x: np.ndarray, f: float, g: np.ndarray, d: np.ndarray, free: np.ndarray | None
+    ) -> Step | StepFailure:
         y = x + self.lam * d
         if self.project:
             np.maximum(y, ev.lower, out=y)  # project() in place
@@ -75,8 +76,9 @@ class WolfeLineSearch:
     c2: float = 0.9
     max_trials: int = 20
 
-    def __call__(self, ev: Evaluator, x: np.ndarray, f: float, g: np.ndarray, d: np.ndarray,
-                 free: np.ndarray | None) -> Step | StepFailure:
+    def __call__(
+        self, ev: Evaluator, x: np.ndarray, f: float, g: np.ndarray, d: np.ndarray, free: np.ndarray | None
+    ) -> Step | StepFailure:
         slope0 = float(g @ d)
         if not slope0 < 0.0:
             return StepFailure("the search direction is not a descent direction")
@@ -90,8 +92,17 @@ class WolfeLineSearch:
 class _Search:
     """State of one line search: the trials evaluated and the best acceptable one."""
 
-    def __init__(self, ev: Evaluator, x: np.ndarray, f0: float, d: np.ndarray, slope0: float,
-                 c1: float, c2: float, max_trials: int):
+    def __init__(
+        self,
+        ev: Evaluator,
+        x: np.ndarray,
+        f0: float,
+        d: np.ndarray,
+        slope0: float,
+        c1: float,
+        c2: float,
+        max_trials: int,
+    ):
         self.ev, self.x, self.f0, self.d, self.slope0 = ev, x, f0, d, slope0
         self.c1, self.c2, self.left = c1, c2, max_trials
         self.best: Step | None = None  # the lowest trial with sufficient decrease

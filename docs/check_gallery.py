@@ -28,8 +28,9 @@ def problems(html: Path) -> list[str]:
         if not page.is_file():
             found.append(f"{page}: missing (the example {example.name} was not built)")
             continue
-        images = sorted(set(re.findall(rf"_images/(sphx_glr_{re.escape(example.stem)}_\d+\.png)",
-                                       page.read_text(encoding="utf-8"))))
+        images = sorted(
+            set(re.findall(rf"_images/(sphx_glr_{re.escape(example.stem)}_\d+\.png)", page.read_text(encoding="utf-8")))
+        )
         if not images:
             found.append(f"{page}: shows no figure")
         for name in images:

@@ -48,8 +48,10 @@ def steps(data):
 
 folder = Path(tempfile.mkdtemp())
 pictures = []
-TITLES = {"paper-fig7": "Fig. 7 (small): time and success per epsilon = 10^-k, 2 targets",
-          "paper-steps": "Figs. 8-11 (small): error against MDFP steps, 3 runs per lambda"}
+TITLES = {
+    "paper-fig7": "Fig. 7 (small): time and success per epsilon = 10^-k, 2 targets",
+    "paper-steps": "Figs. 8-11 (small): error against MDFP steps, 3 runs per lambda",
+}
 for study, draw in ((small("fig7.toml", fig7), "precision"), (small("steps.toml", steps), "steps")):
     store = folder / f"{study.name}.sqlite"
     print(run_study(study, executor="serial", store=store, progress=False))

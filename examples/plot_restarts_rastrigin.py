@@ -16,8 +16,9 @@ import numpy as np
 
 import optframe
 
-res = optframe.minimize("hedar:rastrigin(n=5)", method="(em(m=10, max_iter=20)>bfgs)*", seed=2,
-                        max_evals=6_000, target=1e-8)
+res = optframe.minimize(
+    "hedar:rastrigin(n=5)", method="(em(m=10, max_iter=20)>bfgs)*", seed=2, max_evals=6_000, target=1e-8
+)
 print(f"f = {res.fun:.3g} after {res.nfev} evaluations ({res.stop_reason}); {len(res.stages)} stages")
 for stage in res.stages[:6]:
     print(f"  {stage.method:28s} f = {stage.fun:8.4f}  nfev = {stage.nfev:4d}  {stage.message}")

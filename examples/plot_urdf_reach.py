@@ -19,8 +19,11 @@ import numpy as np
 from optframe.problems.ik import Arm, solve_ik
 
 here = Path(__file__).resolve().parent if "__file__" in globals() else Path.cwd()
-urdf = next(p / "tests" / "fixtures" / "odd_arm.urdf" for p in (here, *here.parents)
-            if (p / "tests" / "fixtures" / "odd_arm.urdf").is_file())
+urdf = next(
+    p / "tests" / "fixtures" / "odd_arm.urdf"
+    for p in (here, *here.parents)
+    if (p / "tests" / "fixtures" / "odd_arm.urdf").is_file()
+)
 arm = Arm.from_urdf(urdf, base_link="world", tip_link="tcp")
 print(arm, arm.joint_names)
 
@@ -29,8 +32,10 @@ q_goal = lo + np.random.default_rng(3).random(len(lo)) * (hi - lo)
 pose = np.asarray(arm.fk(q_goal)).reshape(4, 4)  # a reachable 4x4 target pose
 res = solve_ik(arm, pose, seed=0)
 best = res.best
-print(f"success {res.success}: position error {best.position_error:.1e} m, "
-      f"orientation error {best.rotation_error:.1e} rad, joints {np.round(best.q, 3)}")
+print(
+    f"success {res.success}: position error {best.position_error:.1e} m, "
+    f"orientation error {best.rotation_error:.1e} rad, joints {np.round(best.q, 3)}"
+)
 
 fig = plt.figure(figsize=(6, 5.4))
 ax = fig.add_subplot(projection="3d")

@@ -176,9 +176,12 @@ class Algorithm(Generic[P], metaclass=_AlgorithmMeta):
         super().__init_subclass__(**kwargs)
         legacy = cls.__dict__.get("Params")
         if isinstance(legacy, type) and issubclass(legacy, Params):
-            warnings.warn(f"{cls.__module__}.{cls.__qualname__}: the class variable 'Params' is deprecated; "
-                          f"subclass Algorithm[{legacy.__name__}] (or set params_type)", DeprecationWarning,
-                          stacklevel=3)
+            warnings.warn(
+                f"{cls.__module__}.{cls.__qualname__}: the class variable 'Params' is deprecated; "
+                f"subclass Algorithm[{legacy.__name__}] (or set params_type)",
+                DeprecationWarning,
+                stacklevel=3,
+            )
             if "params_type" not in cls.__dict__:
                 cls.params_type = legacy
         elif "params_type" not in cls.__dict__:
@@ -216,8 +219,11 @@ class Algorithm(Generic[P], metaclass=_AlgorithmMeta):
     @property
     def spec(self) -> str:
         """The spec string that rebuilds this configured algorithm."""
-        changed = [f"{f.name}={getattr(self.params, f.name)!r}" for f in dataclasses.fields(self.params)
-                   if getattr(self.params, f.name) != f.default]
+        changed = [
+            f"{f.name}={getattr(self.params, f.name)!r}"
+            for f in dataclasses.fields(self.params)
+            if getattr(self.params, f.name) != f.default
+        ]
         return f"{self.name}({', '.join(changed)})" if changed else self.name
 
     @classmethod

@@ -13,8 +13,9 @@ import numpy as np
 from .errors import BoundsError
 
 
-def check_bounds(lower: Any, upper: Any, n: int | None = None, *,
-                 name: str = "problem") -> tuple[np.ndarray, np.ndarray]:
+def check_bounds(
+    lower: Any, upper: Any, n: int | None = None, *, name: str = "problem"
+) -> tuple[np.ndarray, np.ndarray]:
     """Return ``(lower, upper)`` as read-only float arrays of shape ``(n,)``.
 
     Infinite bounds are allowed (an algorithm that needs finite ones says so); NaN bounds,

@@ -63,8 +63,12 @@ class Chain:
         Every chain option of each stage (``top``, ``budget``, ``memory``), as parsed from a spec.
     """
 
-    def __init__(self, stages: Sequence[Algorithm], tops: Sequence[int | None] | None = None,
-                 options: Sequence[StageOptions] | None = None):
+    def __init__(
+        self,
+        stages: Sequence[Algorithm],
+        tops: Sequence[int | None] | None = None,
+        options: Sequence[StageOptions] | None = None,
+    ):
         stages = list(stages)
         if not stages:
             raise SpecError("a chain needs at least one stage")
@@ -83,8 +87,9 @@ class Chain:
             raise ValueError(f"options has {len(options)} entries for {len(stages)} stages")
         for s, o in zip(stages, options, strict=True):
             if isinstance(s, CompositeStage) and o != StageOptions():
-                raise SpecError(f"{s.spec}: a composite stage takes no chain options (give a restart its budget "
-                                "in '*(budget=...)')")
+                raise SpecError(
+                    f"{s.spec}: a composite stage takes no chain options (give a restart its budget in '*(budget=...)')"
+                )
         self.stages = stages
         self.options = options
 
@@ -128,18 +133,33 @@ class Chain:
                     require_finite(problem.lower, problem.upper, stage.name)
         start = Start.of(x0, problem.lower, problem.upper, problem.name)
         rng = make_rng(seed)
-        ev = Evaluator(problem, max_evals=stopping.max_evals, max_time=stopping.max_time,
-                       target=stopping.target, nonfinite=nonfinite, callback=callback)
+        ev = Evaluator(
+            problem,
+            max_evals=stopping.max_evals,
+            max_time=stopping.max_time,
+            target=stopping.target,
+            nonfinite=nonfinite,
+            callback=callback,
+        )
         run = RunContext(ev, stopping, success_atol)
         outcome, results, _, start = run_items(self, run, start, rng)
         last = results[-1]
         x, fun = best_point(ev, start)
         composite = any(isinstance(s, CompositeStage) for s in self.stages)
         return Result(
-            x=x, fun=fun, nfev=ev.nfev, njev=ev.njev, nit=ev.nit,
+            x=x,
+            fun=fun,
+            nfev=ev.nfev,
+            njev=ev.njev,
+            nit=ev.nit,
             success=judge(problem, x, fun, last.stop_reason, success_atol, stopping.target),
-            message=last.message, time=ev.elapsed, stop_reason=last.stop_reason, trace=ev.trace,
-            stages=results if len(self.stages) > 1 or composite else [], method=self.spec, problem=problem.name,
+            message=last.message,
+            time=ev.elapsed,
+            stop_reason=last.stop_reason,
+            trace=ev.trace,
+            stages=results if len(self.stages) > 1 or composite else [],
+            method=self.spec,
+            problem=problem.name,
             population=None if outcome is None else outcome.population,
             population_f=None if outcome is None else outcome.population_f,
         )
@@ -180,8 +200,9 @@ def _build_stages(specs: list[ItemSpec], depth: int) -> list[tuple[Algorithm, St
             from .restart import Restart
 
             body = _build_stages(stage.body, depth)
-            stages.append((Restart(Chain([a for a, _ in body], options=[o for _, o in body]), **stage.options),
-                           StageOptions()))
+            stages.append(
+                (Restart(Chain([a for a, _ in body], options=[o for _, o in body]), **stage.options), StageOptions())
+            )
             continue
         obj = algorithms.get(stage.name)
         kwargs = dict(stage.kwargs)
@@ -192,8 +213,12 @@ def _build_stages(specs: list[ItemSpec], depth: int) -> list[tuple[Algorithm, St
                 raise SpecError(f"{stage.name!r} is an alias for {obj.spec!r}; set parameters on its stages instead")
             stages.extend(_build_stages(parse_chain(obj.spec), depth + 1))
         elif isinstance(obj, type) and issubclass(obj, Algorithm):
-            stages.append((obj.from_registry(stage.name, **kwargs),  # named as registered
-                           StageOptions.parse(stage.name, **chain_kwargs)))
+            stages.append(
+                (
+                    obj.from_registry(stage.name, **kwargs),  # named as registered
+                    StageOptions.parse(stage.name, **chain_kwargs),
+                )
+            )
         else:
             raise RegistryError(f"algorithm plugin {stage.name!r} is {obj!r}, not an Algorithm subclass or Alias")
     return stages

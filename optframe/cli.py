@@ -59,8 +59,9 @@ def run_guarded(args: argparse.Namespace, interrupted: str = "interrupted") -> i
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="optframe",
-                                     description="Pluggable bounded optimisation (EM-MDFP and friends).")
+    parser = argparse.ArgumentParser(
+        prog="optframe", description="Pluggable bounded optimisation (EM-MDFP and friends)."
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     _add_list(sub)
     _add_solve(sub)
@@ -97,15 +98,18 @@ def describe_algorithms() -> list[dict[str, Any]]:
         if isinstance(obj, Alias):
             rows.append({"name": name, "kind": "alias", "summary": obj.doc, "spec": obj.spec, "parameters": []})
         else:
-            rows.append({"name": name, "kind": obj.role, "summary": obj.summary(),
-                         "parameters": obj.params_type.describe()})
+            rows.append(
+                {"name": name, "kind": obj.role, "summary": obj.summary(), "parameters": obj.params_type.describe()}
+            )
     return rows + _broken_rows(algorithms)
 
 
 def _broken_rows(registry: Any) -> list[dict[str, Any]]:
     """Plugins that cannot be used, each with its error (the others still work)."""
-    return [{"name": name, "kind": "broken", "summary": error, "parameters": []}
-            for name, error in registry.broken().items()]
+    return [
+        {"name": name, "kind": "broken", "summary": error, "parameters": []}
+        for name, error in registry.broken().items()
+    ]
 
 
 def describe_problems() -> list[dict[str, Any]]:
@@ -161,8 +165,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     from .minimize import minimize
 
     options = {k: v for k, v in (("max_time", args.max_time), ("target", args.target)) if v is not None}
-    result = minimize(args.problem, method=args.method, x0=args.x0, seed=args.seed,
-                      max_evals=args.max_evals, **options)
+    result = minimize(args.problem, method=args.method, x0=args.x0, seed=args.seed, max_evals=args.max_evals, **options)
     if args.json:
         print(json.dumps(result.to_dict(), indent=1, default=_json_default))
     else:

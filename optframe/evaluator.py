@@ -296,8 +296,9 @@ class Evaluator(BestRecord):
         J = np.asarray(self._user(self.problem._residual_jacobian, X), dtype=float)[0]
         f = float(self._user(self._f, X)[0])
         if J.shape != (r.size, self.n):
-            raise ShapeError(f"{self.problem.name}: residual Jacobian has shape {J.shape}, "
-                             f"expected ({r.size}, {self.n})")
+            raise ShapeError(
+                f"{self.problem.name}: residual Jacobian has shape {J.shape}, expected ({r.size}, {self.n})"
+            )
         self.nfev += 1
         self.njev += 1
         self._settle(x, f)
@@ -313,8 +314,14 @@ class Evaluator(BestRecord):
         self.nit += 1
         if self.callback is None:
             return
-        info = IterationInfo(self.nit, self.nfev, self.njev, self.best_x if x is None else x,
-                             self.best_f if fun is None else fun, self.stage)
+        info = IterationInfo(
+            self.nit,
+            self.nfev,
+            self.njev,
+            self.best_x if x is None else x,
+            self.best_f if fun is None else fun,
+            self.stage,
+        )
         try:
             stop = self.callback(info)
         except StopIteration:
@@ -323,11 +330,13 @@ class Evaluator(BestRecord):
             raise
         except Exception as exc:
             name = getattr(self.callback, "__qualname__", None) or type(self.callback).__name__
-            raise CallbackError(f"{self.problem.name}: callback {name} raised {type(exc).__name__}: {exc} "
-                                f"at iteration {self.nit} (nfev = {self.nfev}"
-                                + (f", stage {self.stage!r}" if self.stage else "")
-                                + "); optframe calls callback(info) with an optframe.IterationInfo (info.x, "
-                                  "info.fun, info.nit, info.nfev), not scipy's xk") from exc
+            raise CallbackError(
+                f"{self.problem.name}: callback {name} raised {type(exc).__name__}: {exc} "
+                f"at iteration {self.nit} (nfev = {self.nfev}"
+                + (f", stage {self.stage!r}" if self.stage else "")
+                + "); optframe calls callback(info) with an optframe.IterationInfo (info.x, "
+                "info.fun, info.nit, info.nfev), not scipy's xk"
+            ) from exc
         if stop:
             raise self._stop(CallbackStop("callback asked to stop"))
 
@@ -415,9 +424,13 @@ class Evaluator(BestRecord):
 
     def _check_gradient(self, x: np.ndarray, g: np.ndarray) -> None:
         if not all_finite(g):
-            raise self._stop(NonFiniteStop(
-                f"{self.problem.name}: gradient is not finite ({format_point(g)}) at x = {format_point(x)}", x.copy(), g
-            ))
+            raise self._stop(
+                NonFiniteStop(
+                    f"{self.problem.name}: gradient is not finite ({format_point(g)}) at x = {format_point(x)}",
+                    x.copy(),
+                    g,
+                )
+            )
 
     def _fd_gradient(self, x: np.ndarray) -> np.ndarray:
         """Central differences inside the bounds (:mod:`optframe.fdiff`): 2n counted evaluations

@@ -18,8 +18,7 @@ def require(module: str, extra: str, who: str) -> ModuleType:
         return importlib.import_module(module)
     except ImportError as exc:
         raise MissingExtraError(
-            f"{who} needs the optional package {module!r}, which is not installed: "
-            f'pip install "optframe[{extra}]"'
+            f'{who} needs the optional package {module!r}, which is not installed: pip install "optframe[{extra}]"'
         ) from exc
 
 

@@ -11,8 +11,9 @@ import numpy as np
 _FD_STEP = np.finfo(float).eps ** (1 / 3)  # optimal relative step for central differences
 
 
-def central_difference(batch: Callable[[np.ndarray], np.ndarray], x: np.ndarray, lower: np.ndarray,
-                       upper: np.ndarray) -> np.ndarray:
+def central_difference(
+    batch: Callable[[np.ndarray], np.ndarray], x: np.ndarray, lower: np.ndarray, upper: np.ndarray
+) -> np.ndarray:
     """The gradient at ``x`` from one call ``batch(points (2n, n))``: central differences with
     relative steps ``eps^(1/3) max(1, |x|)``, one-sided at a bound, 0 for a fixed variable
     (``lower == upper``). Every point lies inside ``[lower, upper]``.

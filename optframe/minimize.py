@@ -25,8 +25,13 @@ DEFAULT_MAX_EVALS = 10_000
 _STOPPING_OPTIONS = ("max_iter", "gtol", "target", "max_time")
 _RUN_OPTIONS = ("nonfinite", "success_atol", "vectorized")
 #: Keywords of ``scipy.optimize.minimize`` and what optframe does with them (see _scipy_keywords).
-_SCIPY_OPTIONS = {"maxiter": "max_iter", "maxfev": "max_evals", "maxfun": "max_evals", "maxeval": "max_evals",
-                  "gtol": "gtol"}
+_SCIPY_OPTIONS = {
+    "maxiter": "max_iter",
+    "maxfev": "max_evals",
+    "maxfun": "max_evals",
+    "maxeval": "max_evals",
+    "gtol": "gtol",
+}
 _REFUSED = {
     "hess": "optframe uses gradients only (jac); a Hessian is not used",
     "hessp": "optframe uses gradients only (jac); a Hessian is not used",
@@ -117,7 +122,8 @@ def _problem(fun: Any, bounds: Any, jac: Any, vectorized: bool, f_star: Any) -> 
             f"{given} given with the registry problem {fun!r}, whose box is [{lo.min():g}, {up.max():g}] per "
             f"variable{' (bounds differ by variable)' if np.ptp(lo) or np.ptp(up) else ''}: the registry problem "
             "defines its own bounds, gradient and optimum; to search another box, wrap its function: "
-            "minimize(lambda x: p.evaluate(x), bounds, ...) with p = optframe.make_problem(spec)")
+            "minimize(lambda x: p.evaluate(x), bounds, ...) with p = optframe.make_problem(spec)"
+        )
     if f_star is None or isinstance(fun, Problem):
         if f_star is not None:
             raise TypeError(f"f_star comes from the problem {fun.name!r}; do not pass it too")
@@ -148,8 +154,10 @@ def _scipy_keywords(options: dict[str, Any], max_evals: int | None) -> int | Non
             continue
         name = _SCIPY_OPTIONS.get(key)
         if name is None:
-            raise ParameterError(f"options[{key!r}] has no optframe meaning; scipy's options understood here: "
-                                 f"{', '.join(sorted(_SCIPY_OPTIONS))}, disp (pass optframe's own as keywords)")
+            raise ParameterError(
+                f"options[{key!r}] has no optframe meaning; scipy's options understood here: "
+                f"{', '.join(sorted(_SCIPY_OPTIONS))}, disp (pass optframe's own as keywords)"
+            )
         if name == "max_evals":
             max_evals = value
         elif name in options:
@@ -161,8 +169,10 @@ def _scipy_keywords(options: dict[str, Any], max_evals: int | None) -> int | Non
 
 def _disp(value: Any, where: str) -> None:
     if value:
-        raise ParameterError(f"{where}={value!r}: optframe prints nothing during a run; print(result) at the end, "
-                             "or pass callback= to watch the iterations")
+        raise ParameterError(
+            f"{where}={value!r}: optframe prints nothing during a run; print(result) at the end, "
+            "or pass callback= to watch the iterations"
+        )
 
 
 def _with_args(fun: Any, jac: Any, args: Any) -> tuple[Any, Any]:
@@ -176,16 +186,31 @@ def _with_args(fun: Any, jac: Any, args: Any) -> tuple[Any, Any]:
 
     bound.__name__ = getattr(fun, "__name__", "function")
     if callable(jac) and not isinstance(jac, bool):
+
         def bound_jac(x: Any) -> Any:
             return jac(x, *extra)
+
         return bound, bound_jac
     return bound, jac
 
 
 def _check_unknown(options: dict[str, Any], chain: Chain) -> None:
     """A keyword that is neither a run option nor a parameter of any stage: name the closest."""
-    known = {*_STOPPING_OPTIONS, *_RUN_OPTIONS, "max_evals", "callback", "seed", "x0", "jac", "bounds", "method",
-             "args", "tol", "options", "f_star"}
+    known = {
+        *_STOPPING_OPTIONS,
+        *_RUN_OPTIONS,
+        "max_evals",
+        "callback",
+        "seed",
+        "x0",
+        "jac",
+        "bounds",
+        "method",
+        "args",
+        "tol",
+        "options",
+        "f_star",
+    }
     params = {f.name for stage in chain.stages for f in _fields(stage)}
     for key in options:
         if key not in known and key not in params:

@@ -58,12 +58,21 @@ class Refined:
         return Outcome(reason, message, np.array(self.points), np.array(self.values))
 
 
-def multistart(algorithm: Algorithm, top: int, ev: Evaluator, start: Start, rng: np.random.Generator,
-                stopping: Stopping, refined: Refined, memory: BasinMemory | None = None) -> Outcome:
+def multistart(
+    algorithm: Algorithm,
+    top: int,
+    ev: Evaluator,
+    start: Start,
+    rng: np.random.Generator,
+    stopping: Stopping,
+    refined: Refined,
+    memory: BasinMemory | None = None,
+) -> Outcome:
     """Run ``algorithm`` from each of the ``top`` best start points; hand over each one's best."""
     ranked = start.ranked()
-    points: list[np.ndarray | None] = [None] if ranked.points is None or len(ranked.points) == 0 \
-        else list(ranked.points[:top])
+    points: list[np.ndarray | None] = (
+        [None] if ranked.points is None or len(ranked.points) == 0 else list(ranked.points[:top])
+    )
     values = [None] * len(points) if ranked.values is None else list(ranked.values[:top])
     # not strict: an empty start with (empty) values gives one None point and no value, as before
     for x, f in zip(points, values, strict=False):

@@ -18,8 +18,15 @@ from typing import Any, Literal, Union, get_args, get_origin
 from .errors import ParameterError, suggest
 
 
-def param(default: Any, doc: str, *, low: float | None = None, high: float | None = None,
-          low_open: bool = False, high_open: bool = False) -> Any:
+def param(
+    default: Any,
+    doc: str,
+    *,
+    low: float | None = None,
+    high: float | None = None,
+    low_open: bool = False,
+    high_open: bool = False,
+) -> Any:
     """A parameter field: its default, a one-line doc (with the paper's symbol where there is one)
     and an optional range ``[low, high]`` (open at an end when ``low_open``/``high_open``).
 
@@ -74,8 +81,10 @@ class Params:
     def describe(cls) -> list[dict[str, Any]]:
         """One row per parameter: name, type, default, doc (for ``optframe list``)."""
         hints = _hints(cls)
-        return [{"name": f.name, "type": _type_name(hints[f.name]), "default": f.default,
-                 "doc": f.metadata.get("doc", "")} for f in dataclasses.fields(cls)]
+        return [
+            {"name": f.name, "type": _type_name(hints[f.name]), "default": f.default, "doc": f.metadata.get("doc", "")}
+            for f in dataclasses.fields(cls)
+        ]
 
 
 _HINTS: dict[type, dict[str, Any]] = {}
@@ -94,8 +103,11 @@ def _hints(cls: type) -> dict[str, Any]:
 def _type_name(tp: Any) -> str:
     if get_origin(tp) is tuple:
         args = get_args(tp)
-        inner = f"{_type_name(args[0])}, ..." if len(args) == 2 and args[1] is Ellipsis else ", ".join(
-            _type_name(a) for a in args)
+        inner = (
+            f"{_type_name(args[0])}, ..."
+            if len(args) == 2 and args[1] is Ellipsis
+            else ", ".join(_type_name(a) for a in args)
+        )
         return f"tuple[{inner}]"
     if get_origin(tp) is Literal:
         return " | ".join(repr(a) for a in get_args(tp))

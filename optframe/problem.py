@@ -265,10 +265,14 @@ class FunctionProblem(Problem):
         try:
             return func(x.copy())
         except Exception as exc:
-            where = (f"x = {format_point(x)}" if x.ndim == 1
-                     else f"a batch of {x.shape[0]} points, first {format_point(x[0])}")
-            raise ObjectiveError(f"{self.name}: user function raised {type(exc).__name__}: {exc} at {where}",
-                                 x) from exc
+            where = (
+                f"x = {format_point(x)}"
+                if x.ndim == 1
+                else f"a batch of {x.shape[0]} points, first {format_point(x[0])}"
+            )
+            raise ObjectiveError(
+                f"{self.name}: user function raised {type(exc).__name__}: {exc} at {where}", x
+            ) from exc
 
     def _scalar(self, value: Any, x: np.ndarray) -> float:
         if value is None:  # np.asarray(None, dtype=float) is NaN: say what really happened

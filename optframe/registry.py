@@ -123,8 +123,10 @@ class Registry:
         """Register ``obj`` under ``name``; refuses a name that is taken (or claimed by an entry point)."""
         self._load_for(name)
         if name in self._eps() or name in self._broken:
-            raise RegistryError(f"duplicate {self.kind} name {name!r}: claimed by an installed plugin "
-                                f"({self._claimant(name)}) and again by {source}")
+            raise RegistryError(
+                f"duplicate {self.kind} name {name!r}: claimed by an installed plugin "
+                f"({self._claimant(name)}) and again by {source}"
+            )
         problem = self.check(obj) if self.check is not None else None
         if problem is not None:
             raise RegistryError(f"cannot register {self.kind} {name!r}: {problem}")
@@ -181,15 +183,19 @@ class Registry:
         try:
             obj = ep.load()
         except Exception as exc:  # a broken plugin must not disable the others
-            self._broken[ep_name] = (f"cannot load {self.kind} plugin {ep_name!r} from {_source(ep)}: "
-                                     f"{type(exc).__name__}: {exc}")
+            self._broken[ep_name] = (
+                f"cannot load {self.kind} plugin {ep_name!r} from {_source(ep)}: {type(exc).__name__}: {exc}"
+            )
             return
-        members = {f"{ep_name}:{key}": member for key, member in obj.items()} if isinstance(obj, Mapping) else {
-            ep_name: obj}
+        members = (
+            {f"{ep_name}:{key}": member for key, member in obj.items()} if isinstance(obj, Mapping) else {ep_name: obj}
+        )
         for name, member in members.items():
             if name in self._entries:
-                self._broken[name] = (f"duplicate {self.kind} name {name!r}: registered by "
-                                      f"{self._entries.pop(name).source} and again by {_source(ep)}")
+                self._broken[name] = (
+                    f"duplicate {self.kind} name {name!r}: registered by "
+                    f"{self._entries.pop(name).source} and again by {_source(ep)}"
+                )
             elif name not in self._broken:
                 problem = self.check(member) if self.check is not None else None
                 if problem is None:
@@ -200,8 +206,7 @@ class Registry:
     def _add(self, name: str, obj: Any, source: str) -> None:
         if name in self._entries:
             raise RegistryError(
-                f"duplicate {self.kind} name {name!r}: registered by {self._entries[name].source} "
-                f"and again by {source}"
+                f"duplicate {self.kind} name {name!r}: registered by {self._entries[name].source} and again by {source}"
             )
         self._entries[name] = Entry(name, obj, source)
 
@@ -289,8 +294,11 @@ def factory_parameters(factory: Callable[..., Any]) -> list[dict[str, Any]]:
         sig = inspect.signature(factory)
     except (TypeError, ValueError):
         return []
-    return [{"name": p.name, "default": None if p.default is inspect.Parameter.empty else p.default}
-            for p in sig.parameters.values() if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
+    return [
+        {"name": p.name, "default": None if p.default is inspect.Parameter.empty else p.default}
+        for p in sig.parameters.values()
+        if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
+    ]
 
 
 def _bind(factory: Callable[..., Any], kwargs: dict[str, Any], who: str) -> tuple[tuple[Any, ...], dict[str, Any]]:

@@ -56,8 +56,10 @@ class RestartParams(Params):
     budget: int | None = param(None, "evaluations of the first run of the body (None: no cap per run)", low=1)
     grow_budget: float = param(1.0, "factor on `budget` per restart", low=1)
     start: Literal["fresh", "best"] = param(
-        "fresh", "where restarts after the first start: fresh (nothing, or a uniform point for a local "
-                 "first stage) or best (the best point of the run so far)")
+        "fresh",
+        "where restarts after the first start: fresh (nothing, or a uniform point for a local "
+        "first stage) or best (the best point of the run so far)",
+    )
 
 
 class Restart(CompositeStage[RestartParams]):
@@ -84,21 +86,29 @@ class Restart(CompositeStage[RestartParams]):
         inner = self.body.spec
         single = len(self.body.stages) == 1 and not isinstance(self.body.stages[0], CompositeStage)
         unit = inner if single and "*" not in inner else f"({inner})"
-        changed = [f"{f.name}={getattr(self.params, f.name)!r}" for f in dataclasses.fields(self.params)
-                   if getattr(self.params, f.name) != f.default]
+        changed = [
+            f"{f.name}={getattr(self.params, f.name)!r}"
+            for f in dataclasses.fields(self.params)
+            if getattr(self.params, f.name) != f.default
+        ]
         return f"{unit}*({', '.join(changed)})" if changed else f"{unit}*"
 
     def _population_stage(self, name: str | None) -> tuple[int, str, Any]:
         """(stage index, parameter name, base value) of the population that ``grow`` multiplies."""
         for i, stage in enumerate(self.body.stages):
-            key = name or getattr(stage, "population_param", None) or next(
-                (k for k in POPULATION_NAMES if hasattr(stage.params, k)), None)
+            key = (
+                name
+                or getattr(stage, "population_param", None)
+                or next((k for k in POPULATION_NAMES if hasattr(stage.params, k)), None)
+            )
             if key is None or not hasattr(stage.params, key):
                 continue
             base = getattr(stage.params, key)
             if base is not None and base != "auto" and (isinstance(base, bool) or not isinstance(base, int)):
-                raise SpecError(f"({self.body.spec})*: grow multiplies {stage.name}'s {key}, which is {base!r}; "
-                                f"give {key} as an integer, None or 'auto'")
+                raise SpecError(
+                    f"({self.body.spec})*: grow multiplies {stage.name}'s {key}, which is {base!r}; "
+                    f"give {key} as an integer, None or 'auto'"
+                )
             return i, key, base
         what = repr(name) if name else "one (set grow_param=... to name it)"
         raise SpecError(f"({self.body.spec})*: grow needs a population parameter, and no stage of the body has {what}")
@@ -117,7 +127,7 @@ class Restart(CompositeStage[RestartParams]):
             base = sizing.population(n)
         stage = self.body.stages[index]
         explicit = {f.name: getattr(stage.params, f.name) for f in dataclasses.fields(stage.params)}
-        grown = int(round(base * self.params.grow ** i))
+        grown = int(round(base * self.params.grow**i))
         explicit[key] = grown if self.params.max_population is None else min(grown, self.params.max_population)
         stages = list(self.body.stages)
         stages[index] = type(stage)(**explicit)
@@ -125,10 +135,11 @@ class Restart(CompositeStage[RestartParams]):
 
     def budget_at(self, i: int) -> int | None:
         p = self.params
-        return None if p.budget is None else max(1, int(round(p.budget * p.grow_budget ** i)))
+        return None if p.budget is None else max(1, int(round(p.budget * p.grow_budget**i)))
 
-    def run_in(self, run: RunContext, start: Start,
-               rng: np.random.Generator) -> tuple[Outcome | None, list[Result], bool]:
+    def run_in(
+        self, run: RunContext, start: Start, rng: np.random.Generator
+    ) -> tuple[Outcome | None, list[Result], bool]:
         ev, p = run.evaluator, self.params
         if p.restarts is None and math.isinf(ev.remaining) and ev.max_time is None:
             raise ParameterError(f"{self.spec} never stops by itself: give max_evals or max_time, or restarts=...")

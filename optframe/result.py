@@ -80,8 +80,10 @@ def declare_stop_reason(name: str, category: str, doc: str, *, source: str = "py
     known = _REASONS.get(name)
     if known is not None:
         if known.category != category:
-            raise RegistryError(f"stop reason {name!r} is already declared as {known.category!r} by {known.source}; "
-                                f"{source} declares it {category!r}")
+            raise RegistryError(
+                f"stop reason {name!r} is already declared as {known.category!r} by {known.source}; "
+                f"{source} declares it {category!r}"
+            )
         return
     _REASONS[name] = StopReason(category, doc, source)
 
@@ -200,11 +202,22 @@ class Result:
         return d
 
     def __str__(self) -> str:
-        lines = [f"{k:>12}: {v}" for k, v in (
-            ("method", self.method), ("problem", self.problem), ("success", self.success),
-            ("stop_reason", self.stop_reason), ("message", self.message), ("fun", self.fun),
-            ("x", np.array2string(np.asarray(self.x), precision=10)), ("nfev", self.nfev),
-            ("njev", self.njev), ("nit", self.nit), ("time", f"{self.time:.4g} s"))]
+        lines = [
+            f"{k:>12}: {v}"
+            for k, v in (
+                ("method", self.method),
+                ("problem", self.problem),
+                ("success", self.success),
+                ("stop_reason", self.stop_reason),
+                ("message", self.message),
+                ("fun", self.fun),
+                ("x", np.array2string(np.asarray(self.x), precision=10)),
+                ("nfev", self.nfev),
+                ("njev", self.njev),
+                ("nit", self.nit),
+                ("time", f"{self.time:.4g} s"),
+            )
+        ]
         return "\n".join(lines)
 
 

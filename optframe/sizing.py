@@ -29,8 +29,9 @@ def population(n: int, floor: int = 10) -> int:
     return max(floor, 4 + int(math.floor(3 * math.log(max(n, 1)))))
 
 
-def iterations(n: int, m: int, remaining: float, share: float = DEFAULT_SHARE, per_dimension: int = 25,
-               first: int | None = None) -> int:
+def iterations(
+    n: int, m: int, remaining: float, share: float = DEFAULT_SHARE, per_dimension: int = 25, first: int | None = None
+) -> int:
     """``per_dimension * n`` iterations, capped so that ``first + (m - 1) * iterations`` (the
     stage's cost: ``first`` evaluations at the start, ``m - 1`` per iteration) stays within
     ``share * remaining``; at least 1.

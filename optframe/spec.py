@@ -109,7 +109,7 @@ def parse_stage(text: str, whole: str | None = None) -> StageSpec:
         return StageSpec(name)
     if not stage.endswith(")"):
         raise SpecError(f"stage {stage!r} in spec {whole!r} must end with ')'")
-    return StageSpec(name, _parse_kwargs(stage[paren + 1:-1], stage, whole))
+    return StageSpec(name, _parse_kwargs(stage[paren + 1 : -1], stage, whole))
 
 
 def parse_chain(text: str, whole: str | None = None) -> list[ItemSpec]:

@@ -55,11 +55,15 @@ class StageOptions:
             memory = DEFAULT_SIGMA
         elif memory is False:
             memory = None
-        elif memory is not None and (isinstance(memory, bool) or not isinstance(memory, (int, float))
-                                     or not memory > 0):
+        elif memory is not None and (
+            isinstance(memory, bool) or not isinstance(memory, (int, float)) or not memory > 0
+        ):
             raise SpecError(f"{who}: memory must be True, False or a positive sigma, got {memory!r}")
-        return cls(None if top is None else int(top), None if budget is None else int(budget),
-                   None if memory is None else float(memory))
+        return cls(
+            None if top is None else int(top),
+            None if budget is None else int(budget),
+            None if memory is None else float(memory),
+        )
 
     def render(self) -> list[str]:
         out = []
@@ -106,8 +110,9 @@ class CompositeStage(Algorithm[P]):
         return outcome if outcome is not None else Outcome(results[-1].stop_reason if results else "converged")
 
     @abc.abstractmethod
-    def run_in(self, run: RunContext, start: Start,
-               rng: np.random.Generator) -> tuple[Outcome | None, list[Result], bool]:
+    def run_in(
+        self, run: RunContext, start: Start, rng: np.random.Generator
+    ) -> tuple[Outcome | None, list[Result], bool]:
         """Run on ``run.evaluator`` from ``start``; return (outcome, stage results, stopped)."""
 
 
@@ -122,8 +127,9 @@ def stage_spec(algorithm: Algorithm, options: StageOptions) -> str:
     return f"{inner}({', '.join(extra)})"
 
 
-def run_items(chain: Chain, run: RunContext, start: Start,
-              rng: np.random.Generator) -> tuple[Outcome | None, list[Result], bool, Start]:
+def run_items(
+    chain: Chain, run: RunContext, start: Start, rng: np.random.Generator
+) -> tuple[Outcome | None, list[Result], bool, Start]:
     """Run a chain's stages in order in ``run``; returns the last outcome, every stage result,
     whether a stop signal ended it, and the start the next stage would get.
     """
@@ -166,8 +172,9 @@ def capped_budget(ev: Evaluator, budget: int | None) -> Iterator[float]:
         ev.lift_cap(outer)
 
 
-def run_stage(algorithm: Algorithm, options: StageOptions, run: RunContext, start: Start,
-              rng: np.random.Generator) -> tuple[Outcome | None, Result, bool]:
+def run_stage(
+    algorithm: Algorithm, options: StageOptions, run: RunContext, start: Start, rng: np.random.Generator
+) -> tuple[Outcome | None, Result, bool]:
     """Run one stage; a StopRun signal ends it, and the chain unless it is the stage's own cap."""
     ev, stopping = run.evaluator, run.stopping
     ev.stage = algorithm.name + run.tag
@@ -179,8 +186,10 @@ def run_stage(algorithm: Algorithm, options: StageOptions, run: RunContext, star
         try:
             fresh = start if memory is None else new_starts(start, memory, ev, options.top or 1)
             if fresh is None:  # the stage is skipped; its result reports the start it was given
-                outcome = Outcome("converged", "skipped: every start lies within the critical distance of a "
-                                               "basin already searched (basin memory)")
+                outcome = Outcome(
+                    "converged",
+                    "skipped: every start lies within the critical distance of a basin already searched (basin memory)",
+                )
             elif options.top is None:
                 start = fresh
                 if memory is not None:
@@ -207,10 +216,18 @@ def run_stage(algorithm: Algorithm, options: StageOptions, run: RunContext, star
     x, fun = best_point(ev, start)
     message = STOP_REASONS[reason] + (f": {detail}" if detail and detail != reason else "")
     result = Result(
-        x=x, fun=fun, nfev=ev.nfev - nfev0, njev=ev.njev - njev0, nit=ev.nit - nit0,
-        success=judge(ev.problem, x, fun, reason, run.success_atol, stopping.target), message=message,
-        time=time.perf_counter() - t0, stop_reason=reason, trace=ev.trace[trace0:],
-        method=stage_spec(algorithm, options), problem=ev.problem.name,
+        x=x,
+        fun=fun,
+        nfev=ev.nfev - nfev0,
+        njev=ev.njev - njev0,
+        nit=ev.nit - nit0,
+        success=judge(ev.problem, x, fun, reason, run.success_atol, stopping.target),
+        message=message,
+        time=time.perf_counter() - t0,
+        stop_reason=reason,
+        trace=ev.trace[trace0:],
+        method=stage_spec(algorithm, options),
+        problem=ev.problem.name,
         population=None if outcome is None else outcome.population,
         population_f=None if outcome is None else outcome.population_f,
     )
@@ -233,8 +250,9 @@ def best_point(ev: Evaluator, start: Start) -> tuple[np.ndarray, float]:
     return (np.full(ev.n, np.nan) if point is None else point), float("inf")
 
 
-def judge(problem: Problem, x: np.ndarray, fun: float, reason: str, atol: float | None,
-          target: float | None = None) -> bool | None:
+def judge(
+    problem: Problem, x: np.ndarray, fun: float, reason: str, atol: float | None, target: float | None = None
+) -> bool | None:
     """The framework's judge: the problem's own test when it has one, else ``fun <= target`` when
     a target is given, else None (no known optimum: no claim of success; see ``stop_reason``).
     """

@@ -40,10 +40,22 @@ from .problem import FunctionProblem, Problem
 from .result import STOP_REASONS, Result, Stopping
 
 __all__ = [
-    "ALGORITHM_CHECKS", "PROBLEM_CHECKS", "CountedSphere", "check_algorithm", "check_bounds_and_budget",
-    "check_determinism", "check_gradient", "check_optimum", "check_problem", "check_residuals",
-    "check_result_fields", "check_seed_sensitivity", "check_starts", "check_tiny_budget",
-    "check_vectorised", "counted_sphere",
+    "ALGORITHM_CHECKS",
+    "PROBLEM_CHECKS",
+    "CountedSphere",
+    "check_algorithm",
+    "check_bounds_and_budget",
+    "check_determinism",
+    "check_gradient",
+    "check_optimum",
+    "check_problem",
+    "check_residuals",
+    "check_result_fields",
+    "check_seed_sensitivity",
+    "check_starts",
+    "check_tiny_budget",
+    "check_vectorised",
+    "counted_sphere",
 ]
 
 Method = str | type[Algorithm[Any]] | Algorithm[Any] | Chain
@@ -66,8 +78,13 @@ class CountedSphere:
         self.points: list[np.ndarray] = []
         self.grad_calls = 0
         self.problem = FunctionProblem(
-            self._fun, [(-1.0, 1.0)] * 3, jac=self._jac if with_gradient else None, vectorized=True,
-            name="shifted_sphere", f_star=0.0, x_star=SHIFT,
+            self._fun,
+            [(-1.0, 1.0)] * 3,
+            jac=self._jac if with_gradient else None,
+            vectorized=True,
+            name="shifted_sphere",
+            f_star=0.0,
+            x_star=SHIFT,
         )
 
     def _fun(self, X: np.ndarray) -> np.ndarray:
@@ -99,11 +116,13 @@ def _chain(method: Method) -> Chain:
     return as_chain(method)
 
 
-def _run(method: Method, seed: int, *, with_gradient: bool = True, budget: int = BUDGET,
-         x0: Any = None) -> tuple[Result, CountedSphere]:
+def _run(
+    method: Method, seed: int, *, with_gradient: bool = True, budget: int = BUDGET, x0: Any = None
+) -> tuple[Result, CountedSphere]:
     sphere = counted_sphere(with_gradient)
-    result = _chain(method).run(sphere.problem, x0=x0, seed=seed,
-                                stopping=Stopping(max_evals=budget, max_iter=MAX_ITER))
+    result = _chain(method).run(
+        sphere.problem, x0=x0, seed=seed, stopping=Stopping(max_evals=budget, max_iter=MAX_ITER)
+    )
     return result, sphere
 
 
@@ -126,23 +145,30 @@ def check_bounds_and_budget(method: Method, *, budget: int = BUDGET) -> None:
         _check(sphere.nfev <= budget, f"{who} exceeded the budget: {sphere.nfev} > {budget}")
         _check(result.nfev == sphere.nfev, f"{who}: nfev = {result.nfev}, but the function saw {sphere.nfev} points")
         if with_gradient:
-            _check(result.njev == sphere.grad_calls,
-                   f"{who}: njev = {result.njev}, but the gradient saw {sphere.grad_calls} points")
+            _check(
+                result.njev == sphere.grad_calls,
+                f"{who}: njev = {result.njev}, but the gradient saw {sphere.grad_calls} points",
+            )
 
 
 def check_tiny_budget(method: Method, *, budget: int = 7) -> None:
     """A budget smaller than one iteration is still exact."""
     result, sphere = _run(method, seed=2, budget=budget)
-    _check(sphere.nfev <= budget and result.nfev == sphere.nfev,
-           f"{result.method} with max_evals={budget}: the function saw {sphere.nfev} points, nfev = {result.nfev}")
+    _check(
+        sphere.nfev <= budget and result.nfev == sphere.nfev,
+        f"{result.method} with max_evals={budget}: the function saw {sphere.nfev} points, nfev = {result.nfev}",
+    )
 
 
 def check_determinism(method: Method, *, seed: int = 3) -> None:
     """The same seed gives the identical run: the same points, result and counts."""
     a, sa = _run(method, seed=seed)
     b, sb = _run(method, seed=seed)
-    same = (np.array_equal(a.x, b.x) and (a.fun, a.nfev, a.njev, a.nit, a.stop_reason)
-            == (b.fun, b.nfev, b.njev, b.nit, b.stop_reason) and np.array_equal(sa.all_points, sb.all_points))
+    same = (
+        np.array_equal(a.x, b.x)
+        and (a.fun, a.nfev, a.njev, a.nit, a.stop_reason) == (b.fun, b.nfev, b.njev, b.nit, b.stop_reason)
+        and np.array_equal(sa.all_points, sb.all_points)
+    )
     _check(same, f"{a.method}: two runs with seed {seed} differ")
 
 
@@ -154,8 +180,10 @@ def check_seed_sensitivity(method: Method, *, seeds: tuple[int, int] = (3, 4)) -
     _, sa = _run(chain, seed=seeds[0])
     b, sb = _run(chain, seed=seeds[1])
     n = min(len(sa.all_points), len(sb.all_points))
-    _check(not np.array_equal(sa.all_points[:n], sb.all_points[:n]),
-           f"{b.method} is marked stochastic but ignores its seed (seeds {seeds})")
+    _check(
+        not np.array_equal(sa.all_points[:n], sb.all_points[:n]),
+        f"{b.method} is marked stochastic but ignores its seed (seeds {seeds})",
+    )
 
 
 def check_starts(method: Method) -> None:
@@ -166,8 +194,11 @@ def check_starts(method: Method) -> None:
         what = "a point" if x0.ndim == 1 else "a population"
         pts = sphere.all_points
         _check(bool(np.all(pts >= -1.0) and np.all(pts <= 1.0)), f"{result.method} from {what} left the bounds")
-        _check(result.nfev == sphere.nfev <= BUDGET, f"{result.method} from {what}: nfev = {result.nfev}, "
-                                                     f"the function saw {sphere.nfev} points (budget {BUDGET})")
+        _check(
+            result.nfev == sphere.nfev <= BUDGET,
+            f"{result.method} from {what}: nfev = {result.nfev}, "
+            f"the function saw {sphere.nfev} points (budget {BUDGET})",
+        )
         _check(bool(np.isfinite(result.fun)), f"{result.method} from {what}: fun = {result.fun}")
 
 
@@ -192,9 +223,12 @@ def check_result_fields(method: Method) -> None:
 
 #: The algorithm checks by name (for pytest parametrisation).
 ALGORITHM_CHECKS: dict[str, Callable[[Method], None]] = {
-    "bounds_and_budget": check_bounds_and_budget, "tiny_budget": check_tiny_budget,
-    "determinism": check_determinism, "seed_sensitivity": check_seed_sensitivity,
-    "starts": check_starts, "result_fields": check_result_fields,
+    "bounds_and_budget": check_bounds_and_budget,
+    "tiny_budget": check_tiny_budget,
+    "determinism": check_determinism,
+    "seed_sensitivity": check_seed_sensitivity,
+    "starts": check_starts,
+    "result_fields": check_result_fields,
 }
 
 
@@ -234,8 +268,15 @@ def _differences(fun: Callable[[np.ndarray], Any], X: np.ndarray, h: float) -> n
     return derivative
 
 
-def check_gradient(problem: Problem | str, *, points: np.ndarray | None = None, k: int = 50, seed: int = 7,
-                   h: float = 1e-4, rtol: float = 1e-6) -> None:
+def check_gradient(
+    problem: Problem | str,
+    *,
+    points: np.ndarray | None = None,
+    k: int = 50,
+    seed: int = 7,
+    h: float = 1e-4,
+    rtol: float = 1e-6,
+) -> None:
     """The analytic gradient agrees with central differences (skipped without one).
 
     ``points`` (rows inside the box, at least ``2 h`` from its faces) default to ``k`` uniform
@@ -252,9 +293,11 @@ def check_gradient(problem: Problem | str, *, points: np.ndarray | None = None, 
     noise = 100 * np.finfo(float).eps * (np.abs(np.atleast_1d(p.evaluate(X))) + 1.0) / h
     err = np.abs(G - D).max(axis=1)
     worst = int(np.argmax(err - rtol * scale - noise))
-    _check(bool((err <= rtol * scale + noise).all()),
-           f"{p.name}: the gradient differs from central differences at x = {X[worst].tolist()}: "
-           f"max error {err[worst]:.3g} against |g| = {scale[worst]:.3g}")
+    _check(
+        bool((err <= rtol * scale + noise).all()),
+        f"{p.name}: the gradient differs from central differences at x = {X[worst].tolist()}: "
+        f"max error {err[worst]:.3g} against |g| = {scale[worst]:.3g}",
+    )
 
 
 def check_optimum(problem: Problem | str, *, rtol: float = 1e-10) -> None:
@@ -286,8 +329,7 @@ def check_vectorised(problem: Problem | str, *, k: int = 20, seed: int = 3, rtol
         _check(bool(np.allclose(batch, rows, rtol=rtol, atol=0.0)), f"{p.name}: batch {what} differ from row by row")
 
 
-def check_residuals(problem: Problem | str, *, k: int = 10, seed: int = 5, h: float = 1e-5,
-                    rtol: float = 1e-6) -> None:
+def check_residuals(problem: Problem | str, *, k: int = 10, seed: int = 5, h: float = 1e-5, rtol: float = 1e-6) -> None:
     """The residuals' Jacobian agrees with central differences (skipped without residuals)."""
     p = _problem(problem)
     if not p.has_residuals:
@@ -296,13 +338,17 @@ def check_residuals(problem: Problem | str, *, k: int = 10, seed: int = 5, h: fl
     J, D = np.asarray(p.residual_jacobian(X)), _differences(p.residuals, X, h)
     err = np.abs(J - D).max(axis=(1, 2))
     scale = np.abs(J).max(axis=(1, 2)) + 1.0
-    _check(bool((err <= rtol * scale).all()), f"{p.name}: the residual Jacobian differs from central "
-                                              f"differences by {err.max():.3g}")
+    _check(
+        bool((err <= rtol * scale).all()),
+        f"{p.name}: the residual Jacobian differs from central differences by {err.max():.3g}",
+    )
 
 
 #: The problem checks by name (for pytest parametrisation).
 PROBLEM_CHECKS: dict[str, Callable[..., None]] = {
-    "gradient": check_gradient, "optimum": check_optimum, "vectorised": check_vectorised,
+    "gradient": check_gradient,
+    "optimum": check_optimum,
+    "vectorised": check_vectorised,
     "residuals": check_residuals,
 }
 

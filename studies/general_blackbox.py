@@ -27,11 +27,43 @@ from tqdm import tqdm
 import optframe
 
 METHODS = ("auto", "scipy:dual_annealing", "cma:bipop")
-FIXED = ("beale", "bohachevsky1", "bohachevsky2", "bohachevsky3", "booth", "branin", "colville", "easom",
-         "goldstein_price", "hartmann3", "hartmann6", "hump", "matyas", "power_sum", "shekel5", "shekel7",
-         "shekel10", "shubert")
-SCALABLE = ("ackley", "dixon_price", "griewank", "levy", "michalewicz", "perm", "perm0", "powell", "rastrigin",
-            "rosenbrock", "schwefel", "sphere", "sum_squares", "trid", "zakharov")
+FIXED = (
+    "beale",
+    "bohachevsky1",
+    "bohachevsky2",
+    "bohachevsky3",
+    "booth",
+    "branin",
+    "colville",
+    "easom",
+    "goldstein_price",
+    "hartmann3",
+    "hartmann6",
+    "hump",
+    "matyas",
+    "power_sum",
+    "shekel5",
+    "shekel7",
+    "shekel10",
+    "shubert",
+)
+SCALABLE = (
+    "ackley",
+    "dixon_price",
+    "griewank",
+    "levy",
+    "michalewicz",
+    "perm",
+    "perm0",
+    "powell",
+    "rastrigin",
+    "rosenbrock",
+    "schwefel",
+    "sphere",
+    "sum_squares",
+    "trid",
+    "zakharov",
+)
 
 
 def problem_specs() -> list[str]:
@@ -65,13 +97,16 @@ def report(records: list[dict[str, Any]], budgets: list[int], seeds: int) -> Non
     for budget in budgets:
         total = {m: sum(solved[(budget, s, m)] for s in specs) for m in METHODS}
         runs = len(specs) * seeds
-        print(f"budget {budget}: " + ", ".join(f"{m} {total[m]}/{runs} ({100 * total[m] / runs:.1f} %)"
-                                                for m in METHODS))
+        print(
+            f"budget {budget}: " + ", ".join(f"{m} {total[m]}/{runs} ({100 * total[m] / runs:.1f} %)" for m in METHODS)
+        )
         for s in specs:
             best_peer = max(solved[(budget, s, m)] for m in METHODS[1:])
             if solved[(budget, s, "auto")] < best_peer:
-                print(f"  {s}: auto {solved[(budget, s, 'auto')]}/{seeds}, "
-                      + ", ".join(f"{m} {solved[(budget, s, m)]}" for m in METHODS[1:]))
+                print(
+                    f"  {s}: auto {solved[(budget, s, 'auto')]}/{seeds}, "
+                    + ", ".join(f"{m} {solved[(budget, s, m)]}" for m in METHODS[1:])
+                )
 
 
 def main() -> None:

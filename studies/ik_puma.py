@@ -44,31 +44,49 @@ def default_method(T: np.ndarray) -> None:
         its.append(res.iterations)
         starts.append(res.starts)
     t = np.array(times) * 1e3
-    print(f"default method ('auto'): {ok}/{len(T)} solved ({100 * ok / len(T):.1f} %) "
-          "at 1e-6 m / 1e-6 rad inside the limits")
-    print(f"  time per target: median {np.median(t):.3f} ms, mean {t.mean():.3f} ms, "
-          f"p90 {np.percentile(t, 90):.3f} ms, p99 {np.percentile(t, 99):.3f} ms, max {t.max():.3f} ms")
-    print(f"  iterations: median {statistics.median(its)}, mean {np.mean(its):.2f}, max {max(its)}; "
-          f"starts: median {statistics.median(starts)}, max {max(starts)}")
+    print(
+        f"default method ('auto'): {ok}/{len(T)} solved ({100 * ok / len(T):.1f} %) "
+        "at 1e-6 m / 1e-6 rad inside the limits"
+    )
+    print(
+        f"  time per target: median {np.median(t):.3f} ms, mean {t.mean():.3f} ms, "
+        f"p90 {np.percentile(t, 90):.3f} ms, p99 {np.percentile(t, 99):.3f} ms, max {t.max():.3f} ms"
+    )
+    print(
+        f"  iterations: median {statistics.median(its)}, mean {np.mean(its):.2f}, max {max(its)}; "
+        f"starts: median {statistics.median(starts)}, max {max(starts)}"
+    )
 
 
 def em_runs(T: np.ndarray, method: str, orientation: str = "paper") -> None:
     arm = get_robot("puma560")
     ok, pos, rot, evals, t0 = 0, [], [], [], time.perf_counter()
     for i, Ti in enumerate(T):
-        res = solve_ik(arm, Ti, method=method, orientation=orientation, position="squared", seed=20_000 + i,
-                       restarts=1, max_evals=100_000)
+        res = solve_ik(
+            arm,
+            Ti,
+            method=method,
+            orientation=orientation,
+            position="squared",
+            seed=20_000 + i,
+            restarts=1,
+            max_evals=100_000,
+        )
         ok += res.success
         pos.append(res.position_error)
         rot.append(res.rotation_error)
         evals.append(res.evaluations)
     pos, rot = np.array(pos), np.array(rot)
     what = "the paper's objective (Eqs. 1-3" if orientation == "paper" else "the frame objective (sum |d_j - h_j|^2"
-    print(f"{method} on {what}, squared position; one run per target): {ok}/{len(T)} "
-          f"solved ({100 * ok / len(T):.1f} %) under the same judge; {time.perf_counter() - t0:.0f} s")
-    print(f"  position error: median {np.median(pos):.2e} m; angle: median {np.median(rot):.2e} rad, "
-          f"90th pct {np.percentile(rot, 90):.2e} rad; within 1e-6 m alone: {np.mean(pos <= 1e-6) * 100:.1f} %, "
-          f"within 1e-6 rad alone: {np.mean(rot <= 1e-6) * 100:.1f} %; evaluations median {statistics.median(evals)}")
+    print(
+        f"{method} on {what}, squared position; one run per target): {ok}/{len(T)} "
+        f"solved ({100 * ok / len(T):.1f} %) under the same judge; {time.perf_counter() - t0:.0f} s"
+    )
+    print(
+        f"  position error: median {np.median(pos):.2e} m; angle: median {np.median(rot):.2e} rad, "
+        f"90th pct {np.percentile(rot, 90):.2e} rad; within 1e-6 m alone: {np.mean(pos <= 1e-6) * 100:.1f} %, "
+        f"within 1e-6 rad alone: {np.mean(rot <= 1e-6) * 100:.1f} %; evaluations median {statistics.median(evals)}"
+    )
 
 
 def profile(T: np.ndarray) -> None:
@@ -88,8 +106,12 @@ def main() -> None:
     ap.add_argument("--targets", type=int, default=1000)
     ap.add_argument("--em-targets", type=int, default=1000)
     ap.add_argument("--em-method", default="em-mdfp-ik", help="spec of the EM-MDFP runs (default em-mdfp-ik)")
-    ap.add_argument("--em-orientation", choices=["paper", "frame"], default="paper",
-                    help="orientation term for the EM runs (default the paper's Eq. 2)")
+    ap.add_argument(
+        "--em-orientation",
+        choices=["paper", "frame"],
+        default="paper",
+        help="orientation term for the EM runs (default the paper's Eq. 2)",
+    )
     ap.add_argument("--profile", action="store_true")
     args = ap.parse_args()
     T = targets(max(args.targets, args.em_targets))

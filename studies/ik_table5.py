@@ -33,23 +33,31 @@ def main() -> None:
         rr = solve_ik(arm, target, seed=1000 + r, all_solutions=True, release_limits=True)
         times.append(time.perf_counter() - t0)
         counts.append(len(rr.solutions))
-    print(f"solutions found: {len(res.solutions)}; "
-          f"worst position error {max(s.position_error for s in res.solutions):.2e} m, "
-          f"worst angle {max(s.rotation_error for s in res.solutions):.2e} rad")
-    print(f"all-solutions time over {args.repeat} seeds: median {statistics.median(times) * 1e3:.2f} ms, "
-          f"max {max(times) * 1e3:.2f} ms; solutions found per run: min {min(counts)}, max {max(counts)}")
+    print(
+        f"solutions found: {len(res.solutions)}; "
+        f"worst position error {max(s.position_error for s in res.solutions):.2e} m, "
+        f"worst angle {max(s.rotation_error for s in res.solutions):.2e} rad"
+    )
+    print(
+        f"all-solutions time over {args.repeat} seeds: median {statistics.median(times) * 1e3:.2f} ms, "
+        f"max {max(times) * 1e3:.2f} ms; solutions found per run: min {min(counts)}, max {max(counts)}"
+    )
     ours = np.array([s.q for s in res.solutions])
     paper = IKProblem(arm, target)  # the paper's e: squared position + Eq. 2
-    print("\nrow | Table 5 (deg)                                         "
-          "| nearest found (deg)                                   "
-          "| max diff deg | pos err m | angle rad | paper e")
+    print(
+        "\nrow | Table 5 (deg)                                         "
+        "| nearest found (deg)                                   "
+        "| max diff deg | pos err m | angle rad | paper e"
+    )
     for i, row in enumerate(TABLE_5_DEG, start=1):
         q = np.radians(row)
         diff = np.degrees(np.abs(wrap_angle(ours - q))).max(axis=1)
         j = int(np.argmin(diff))
         err = paper.errors(q)
-        print(f"{i:3d} | {' '.join(f'{v:9.4f}' for v in row)} | {' '.join(f'{v:9.4f}' for v in np.degrees(ours[j]))} "
-              f"| {diff[j]:12.4f} | {err.position:.2e} | {err.rotation:.2e} | {paper.evaluate(q):.2e}")
+        print(
+            f"{i:3d} | {' '.join(f'{v:9.4f}' for v in row)} | {' '.join(f'{v:9.4f}' for v in np.degrees(ours[j]))} "
+            f"| {diff[j]:12.4f} | {err.position:.2e} | {err.rotation:.2e} | {paper.evaluate(q):.2e}"
+        )
 
 
 if __name__ == "__main__":

@@ -63,7 +63,7 @@ class NoStar(optframe.Problem):
         super().__init__(-1.0, 1.0, n=n, name="studytest:nostar")
 
     def _evaluate(self, X: np.ndarray) -> np.ndarray:
-        return (X ** 2).sum(axis=1) + 1.0
+        return (X**2).sum(axis=1) + 1.0
 
 
 @dataclass(frozen=True)
@@ -93,8 +93,12 @@ class Crash(optframe.Algorithm):
 
 
 def register() -> None:
-    for name, factory in (("studytest:sphere", Sphere), ("studytest:slow", Slow), ("studytest:busy", Busy),
-                          ("studytest:nostar", NoStar)):
+    for name, factory in (
+        ("studytest:sphere", Sphere),
+        ("studytest:slow", Slow),
+        ("studytest:busy", Busy),
+        ("studytest:nostar", NoStar),
+    ):
         if name not in problems:
             optframe.register_problem(name, factory)
     for cls in (Fail, Crash):
@@ -123,10 +127,19 @@ if __name__.startswith("_optframe_plugin_"):
 PLUGIN = os.path.abspath(__file__)
 
 
-def study_text(name: str = "tiny", *, repetitions: int = 2, algorithms: str | None = None, problems: str | None = None,
-               stopping: str = "max_evals = 200", extra: str = "") -> str:
+def study_text(
+    name: str = "tiny",
+    *,
+    repetitions: int = 2,
+    algorithms: str | None = None,
+    problems: str | None = None,
+    stopping: str = "max_evals = 200",
+    extra: str = "",
+) -> str:
     """A small study file using these plugins."""
-    algorithms = algorithms or '''
+    algorithms = (
+        algorithms
+        or """
 [[algorithms]]
 label = "rs"
 spec = "random_search(batch=20)"
@@ -135,8 +148,11 @@ spec = "random_search(batch=20)"
 label = "rs b={b}"
 spec = "random_search(batch={b})"
 grid = { b = [5, 50] }
-'''
-    problems = problems or '''
+"""
+    )
+    problems = (
+        problems
+        or """
 [[problems]]
 label = "sphere2"
 spec = "studytest:sphere(n=2)"
@@ -145,9 +161,12 @@ spec = "studytest:sphere(n=2)"
 label = "sphere3"
 spec = "studytest:sphere(n=3)"
 stopping = { max_evals = 300 }
-'''
-    return (f'name = "{name}"\nseed = 11\nrepetitions = {repetitions}\ntargets = [1e-1, 1e-2]\n'
-            f'plugins = [{PLUGIN!r}]\n{extra}\n[stopping]\n{stopping}\n{algorithms}\n{problems}')
+"""
+    )
+    return (
+        f'name = "{name}"\nseed = 11\nrepetitions = {repetitions}\ntargets = [1e-1, 1e-2]\n'
+        f"plugins = [{PLUGIN!r}]\n{extra}\n[stopping]\n{stopping}\n{algorithms}\n{problems}"
+    )
 
 
 def snapshot(path) -> tuple[list, list]:

@@ -29,8 +29,9 @@ def rank(f, d2, sigma, repaired):
     return np.lexsort((d2, ranked))
 
 
-def update_mean_and_paths(Y, order, w, mean, ps, pc, invsqrtC, sigma, cs, ps_factor, cc, pc_factor, hsig_norm,
-                          hsig_limit):
+def update_mean_and_paths(
+    Y, order, w, mean, ps, pc, invsqrtC, sigma, cs, ps_factor, cc, pc_factor, hsig_norm, hsig_limit
+):
     """Eqs. 41, 43, 45: ``(mean, ps, pc, ||ps||, h_sigma)``."""
     yw = w @ Y[order[: w.size]]
     mean = mean + sigma * yw

@@ -29,7 +29,7 @@ def total_force(X: np.ndarray, f: np.ndarray, q: np.ndarray) -> np.ndarray:
     f_j < f_i (attraction) else -1; the squared distance is clamped to the smallest normal
     double, so coincident points (and i = j) add a finite weight times a zero difference."""
     D = X[None, :, :] - X[:, None, :]  # D[i, j] = x_j - x_i
-    d2 = np.maximum((D ** 2).sum(axis=2), TINY)
+    d2 = np.maximum((D**2).sum(axis=2), TINY)
     s = np.where(f[None, :] < f[:, None], 1.0, -1.0)
     W = s * q[:, None] * q[None, :] / d2
     np.fill_diagonal(W, 0.0)
@@ -56,8 +56,9 @@ def step(X: np.ndarray, f: np.ndarray, lam: np.ndarray, lower: np.ndarray, upper
     return move(X, total_force(X, f, charges(f, X.shape[1])), lam, lower, upper)
 
 
-def local_search(evaluator, X: np.ndarray, f: np.ndarray, rng: np.random.Generator, length: float, lsiter: int,
-                 all_points: bool) -> None:
+def local_search(
+    evaluator, X: np.ndarray, f: np.ndarray, rng: np.random.Generator, length: float, lsiter: int, all_points: bool
+) -> None:
     """Birbil & Fang's Local(LSITER, delta) as EM runs it, in place: per coordinate one random
     direction per point, then up to lsiter trials x_k +- lambda_2 length (projected onto the
     box); a point's first improvement replaces it and ends its trials. The points still trying

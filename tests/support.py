@@ -48,8 +48,13 @@ def shifted_sphere_grad(X):
 def make_sphere(with_gradient: bool = True) -> tuple[optframe.Problem, Recorder]:
     rec = Recorder(shifted_sphere, shifted_sphere_grad)
     problem = optframe.FunctionProblem(
-        rec.fun, [(-1.0, 1.0)] * 3, jac=rec.jac if with_gradient else None, vectorized=True,
-        name="shifted_sphere", f_star=0.0, x_star=SHIFT,
+        rec.fun,
+        [(-1.0, 1.0)] * 3,
+        jac=rec.jac if with_gradient else None,
+        vectorized=True,
+        name="shifted_sphere",
+        f_star=0.0,
+        x_star=SHIFT,
     )
     return problem, rec
 
@@ -74,8 +79,9 @@ def random_serial_chain(seed: int = 7, n: int = 5):
     rng = np.random.default_rng(seed)
     fixed, axis = _random_frames(rng, n)
     revolute = [True, False, True, True, False][:n]
-    return SerialChain(fixed=fixed, axis=axis, revolute=revolute, offset=rng.normal(size=n),
-                       lower=-np.ones(n), upper=np.ones(n))
+    return SerialChain(
+        fixed=fixed, axis=axis, revolute=revolute, offset=rng.normal(size=n), lower=-np.ones(n), upper=np.ones(n)
+    )
 
 
 def random_mixed_chain(seed: int, n: int = 5):
@@ -85,8 +91,14 @@ def random_mixed_chain(seed: int, n: int = 5):
 
     rng = np.random.default_rng(seed)
     fixed, axis = _random_frames(rng, n)
-    return SerialChain(fixed=fixed, axis=axis, revolute=list(rng.random(n) < 0.7), offset=rng.normal(size=n),
-                       lower=np.full(n, -1.5), upper=np.full(n, 1.5))
+    return SerialChain(
+        fixed=fixed,
+        axis=axis,
+        revolute=list(rng.random(n) < 0.7),
+        offset=rng.normal(size=n),
+        lower=np.full(n, -1.5),
+        upper=np.full(n, 1.5),
+    )
 
 
 def load_script(path):
@@ -109,16 +121,18 @@ def corner_sphere(X):
 
 def corner_problem(rec: Recorder) -> optframe.Problem:
     """``rec`` (recording :func:`corner_sphere`) on ``[-1, 1]^3``: a method keeps pushing at the bound."""
-    return optframe.FunctionProblem(rec.fun, [(-1.0, 1.0)] * 3, vectorized=True, name="corner", f_star=0.0,
-                                    x_star=np.ones(3))
+    return optframe.FunctionProblem(
+        rec.fun, [(-1.0, 1.0)] * 3, vectorized=True, name="corner", f_star=0.0, x_star=np.ones(3)
+    )
 
 
 def check_budget_exact_and_box_never_left(spec: str, budget: int, *, restarted: bool, seed: int = 1) -> None:
     """Run ``spec`` on :func:`corner_problem` with ``max_evals=budget``, counting independently:
     never past the budget, never outside the box, and the whole budget used when ``restarted``."""
     rec = Recorder(corner_sphere)
-    result = optframe.make_algorithm(spec).run(corner_problem(rec), seed=seed,
-                                               stopping=optframe.Stopping(max_evals=budget))
+    result = optframe.make_algorithm(spec).run(
+        corner_problem(rec), seed=seed, stopping=optframe.Stopping(max_evals=budget)
+    )
     pts = rec.all_points
     assert rec.nfev == result.nfev <= budget
     assert np.all(pts >= -1.0) and np.all(pts <= 1.0)

@@ -26,9 +26,9 @@ def test_plan_follows_what_the_problem_offers():
     assert "lm(memory=True, budget=1000)" in plan(5, 10_000, has_gradient=True, has_residuals=True)
     mlsl = "sample(batch=20)>descent(cap=1000)"
     assert plan(5, 10_000, has_gradient=False, explorer="em").endswith(
-        f"(em(m=auto, max_iter=auto)>bobyqa(top=3, memory=True, budget=1000)>{mlsl})*(grow=2, max_population=160)")
-    assert plan(5, 10_000, has_gradient=False, explorer="cma").endswith(
-        f"(cma>descent(cap=1000)>{mlsl})*(grow=2)")
+        f"(em(m=auto, max_iter=auto)>bobyqa(top=3, memory=True, budget=1000)>{mlsl})*(grow=2, max_population=160)"
+    )
+    assert plan(5, 10_000, has_gradient=False, explorer="cma").endswith(f"(cma>descent(cap=1000)>{mlsl})*(grow=2)")
     # the first descent (from the start point or the box centre) comes before any sample
     assert plan(2, 2_000, has_gradient=False).startswith("descent(cap=200)>sample(batch=20)")
     assert plan(10, 1_000, has_gradient=True).startswith("bfgs(memory=True, budget=100)>sample(batch=1)")
@@ -40,7 +40,8 @@ def test_plan_follows_what_the_problem_offers():
     assert "axis_scan(grid=64, polish=10, budget=1000)" in plan(5, 10_000, has_gradient=True)
     assert "axis_scan(grid=8," in plan(10, 2_000, has_gradient=True)
     assert plan(3, 1_000, has_gradient=True, probe="off").startswith(
-        "bfgs(memory=True, budget=100)>(cmaes(active=True)>")
+        "bfgs(memory=True, budget=100)>(cmaes(active=True)>"
+    )
     assert plan(3, 1_000, has_gradient=True, probe="off", first=False).startswith("(cmaes(active=True)>")
     # the explorer: optframe's own CMA-ES by default (numpy only, so always there)
     assert plan(5, 10_000, has_gradient=False).endswith(f"(cmaes(active=True)>descent(cap=1000)>{mlsl})*(grow=2)")

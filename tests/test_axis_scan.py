@@ -14,7 +14,7 @@ from support import Recorder, make_sphere
 def separable_wells(X):
     """sum_i of a 1-D function with many local minima and its global one at 0.37 (a narrow well)."""
     t = X - 0.37
-    per_axis = 0.5 * t ** 2 + 2 * (1 - np.cos(9 * np.pi * t)) - 3 * np.exp(-(t / 0.05) ** 2)
+    per_axis = 0.5 * t**2 + 2 * (1 - np.cos(9 * np.pi * t)) - 3 * np.exp(-((t / 0.05) ** 2))
     return np.sum(per_axis, axis=1) + 3 * X.shape[1]
 
 

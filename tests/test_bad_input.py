@@ -25,8 +25,9 @@ def test_nan_bounds():
 
 
 def test_infinite_bounds_where_finite_ones_are_needed():
-    with pytest.raises(BoundsError,
-                       match=r"random_search .*needs finite bounds, but variable 0 has bounds \[-inf, 1.0\]"):
+    with pytest.raises(
+        BoundsError, match=r"random_search .*needs finite bounds, but variable 0 has bounds \[-inf, 1.0\]"
+    ):
         optframe.minimize(sphere, [(None, 1), (0, 1)], method="random_search")
 
 
@@ -45,8 +46,9 @@ def test_bounds_shape_mismatch():
 
 
 def test_x0_outside_the_bounds():
-    with pytest.raises(OutOfBoundsError,
-                       match=r"x0 \[0.5, 3\] is outside the bounds: variable 1 = 3.0 not in \[0.0, 1.0\]"):
+    with pytest.raises(
+        OutOfBoundsError, match=r"x0 \[0.5, 3\] is outside the bounds: variable 1 = 3.0 not in \[0.0, 1.0\]"
+    ):
         optframe.minimize(sphere, [(0, 1), (0, 1)], x0=[0.5, 3])
 
 
@@ -66,8 +68,11 @@ def test_unknown_method_suggests_the_closest():
 
 
 def test_unknown_parameter_suggests_the_closest():
-    with pytest.raises(ParameterError, match=r"random_search: unknown parameter 'bach'; did you mean 'batch'\? "
-                                             r"Valid parameters: batch, max_iter"):
+    with pytest.raises(
+        ParameterError,
+        match=r"random_search: unknown parameter 'bach'; did you mean 'batch'\? "
+        r"Valid parameters: batch, max_iter",
+    ):
         optframe.minimize(sphere, [(0, 1)], method="random_search(bach=3)")
 
 
@@ -80,17 +85,20 @@ def test_parameter_of_the_wrong_type_or_range():
         optframe.make_algorithm("random_search(batch=2.5)")
 
 
-@pytest.mark.parametrize("spec, message", [
-    ("random_search(", "unbalanced '\\('"),
-    ("random_search)", "unbalanced '\\)'"),
-    ("random_search>", "empty stage"),
-    ("random_search(3)", "key=value"),
-    ("random_search(batch=3, batch=4)", "given twice"),
-    ("random_search(batch=f(3))", "not a literal"),
-    ("9lives", "bad name"),
-    ("random_search(batch='x)", "unterminated string"),
-    ("random_search(batch=)", "cannot parse"),
-])
+@pytest.mark.parametrize(
+    "spec, message",
+    [
+        ("random_search(", "unbalanced '\\('"),
+        ("random_search)", "unbalanced '\\)'"),
+        ("random_search>", "empty stage"),
+        ("random_search(3)", "key=value"),
+        ("random_search(batch=3, batch=4)", "given twice"),
+        ("random_search(batch=f(3))", "not a literal"),
+        ("9lives", "bad name"),
+        ("random_search(batch='x)", "unterminated string"),
+        ("random_search(batch=)", "cannot parse"),
+    ],
+)
 def test_malformed_spec_strings(spec, message):
     with pytest.raises(SpecError, match=message):
         optframe.make_algorithm(spec)

@@ -69,13 +69,16 @@ def test_names_aliases_bounds_and_groups():
     assert pickle.loads(pickle.dumps(p)).evaluate(np.ones(10)) == p.evaluate(np.ones(10))
 
 
-@pytest.mark.parametrize("spec, match", [
-    ("bbob:function(id=25)", r"function id = 25 is outside 1-24"),
-    ("bbob:function(id=0)", r"function id = 0 is outside 1-24"),
-    ("bbob:f3(n=1)", r"n \(the dimension\) = 1 is outside >= 2"),
-    ("bbob:f3(instance=0)", r"instance = 0 is outside >= 1"),
-    ("bbob:f3(n=2.5)", r"n \(the dimension\) must be an integer, got 2.5"),
-])
+@pytest.mark.parametrize(
+    "spec, match",
+    [
+        ("bbob:function(id=25)", r"function id = 25 is outside 1-24"),
+        ("bbob:function(id=0)", r"function id = 0 is outside 1-24"),
+        ("bbob:f3(n=1)", r"n \(the dimension\) = 1 is outside >= 2"),
+        ("bbob:f3(instance=0)", r"instance = 0 is outside >= 1"),
+        ("bbob:f3(n=2.5)", r"n \(the dimension\) must be an integer, got 2.5"),
+    ],
+)
 def test_bad_input_is_one_clear_line(spec, match):
     with pytest.raises(ParameterError, match=match):
         optframe.make_problem(spec)

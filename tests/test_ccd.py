@@ -35,8 +35,9 @@ def test_bound_minimum_and_fixed_variables():
 
 
 def test_unbounded_variables_use_a_window_around_the_point():
-    problem = optframe.FunctionProblem(lambda X: ((X - 3.0) ** 2).sum(1), [(None, None), (-10, None)], vectorized=True,
-                                       f_star=0.0)
+    problem = optframe.FunctionProblem(
+        lambda X: ((X - 3.0) ** 2).sum(1), [(None, None), (-10, None)], vectorized=True, f_star=0.0
+    )
     r = optframe.make_algorithm("ccd(max_iter=200)").run(problem)
     assert r.success
 

@@ -65,7 +65,7 @@ def test_ipop_doubles_the_population_and_bipop_interleaves_small_runs():
     large = [s for s in dict.fromkeys(bipop) if s in (lam, 2 * lam, 4 * lam, 8 * lam)]
     assert large[:3] == [lam, 2 * lam, 4 * lam]
     # after a large run, BIPOP's small regime runs with lam <= popsize < the last large popsize
-    after_first_large = bipop[bipop.index(2 * lam):]
+    after_first_large = bipop[bipop.index(2 * lam) :]
     assert any(s < 2 * lam for s in after_first_large)
 
 
@@ -105,11 +105,14 @@ def test_hands_its_best_on_in_a_chain():
     assert bfgs_stage.fun <= cma_stage.fun and result.fun < 1e-8
 
 
-@pytest.mark.parametrize("spec, problem, budget", [
-    ("cma:ipop", "hedar:rastrigin(n=5)", 20000),
-    ("cma:bipop", "hedar:rastrigin(n=5)", 50000),  # half its budget goes to small runs
-    ("cma", "hedar:rosenbrock(n=5)", 5000),
-])
+@pytest.mark.parametrize(
+    "spec, problem, budget",
+    [
+        ("cma:ipop", "hedar:rastrigin(n=5)", 20000),
+        ("cma:bipop", "hedar:rastrigin(n=5)", 50000),  # half its budget goes to small runs
+        ("cma", "hedar:rosenbrock(n=5)", 5000),
+    ],
+)
 def test_solves_at_a_modest_budget(spec, problem, budget):
     p = optframe.make_problem(problem)
     solved = [_run(spec, p, seed=s, budget=budget, target=p.f_star + 1e-8).success for s in range(3)]

@@ -155,7 +155,8 @@ def test_ipop_solves_rotated_shifted_rastrigin():
         Z = (X - SHIFT) @ ROTATION.T
         return 10 * N + (Z * Z - 10 * np.cos(2 * np.pi * Z)).sum(axis=1)
 
-    problem = optframe.FunctionProblem(rastrigin, [(-5.12, 5.12)] * N, vectorized=True, name="rastrigin",
-                                       f_star=0.0, x_star=SHIFT)
+    problem = optframe.FunctionProblem(
+        rastrigin, [(-5.12, 5.12)] * N, vectorized=True, name="rastrigin", f_star=0.0, x_star=SHIFT
+    )
     solved = [_run("cmaes*(grow=2)", problem, seed=s, budget=100_000, target=1e-6).fun <= 1e-6 for s in range(5)]
     assert sum(solved) >= 3, solved

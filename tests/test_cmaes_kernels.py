@@ -32,8 +32,18 @@ def state(rng, n, lam):
     _, BD, invsqrtC, _, _ = ref.decompose(C)
     lower = rng.uniform(-5, 0, n)
     width = rng.uniform(0.5, 10, n)
-    return dict(C=C, BD=BD, invsqrtC=invsqrtC, mean=rng.random(n), lower=lower, width=width, upper=lower + width,
-                Z=rng.standard_normal((lam, n)), ps=rng.normal(size=n), pc=rng.normal(size=n))
+    return dict(
+        C=C,
+        BD=BD,
+        invsqrtC=invsqrtC,
+        mean=rng.random(n),
+        lower=lower,
+        width=width,
+        upper=lower + width,
+        Z=rng.standard_normal((lam, n)),
+        ps=rng.normal(size=n),
+        pc=rng.normal(size=n),
+    )
 
 
 def kernel_sample(s, sigma):
@@ -154,10 +164,12 @@ def test_coordinate_tests_match_the_reference():
     rng = np.random.default_rng(7)
     n = 6
     s = state(rng, n, 8)
-    cases = [(s["mean"], 0.3, s["C"], s["pc"]),  # nothing holds
-             (s["mean"], 1e-14, s["C"], s["pc"] * 1e-3),  # tolx
-             (np.full(n, 1e17), 1e-3, s["C"], s["pc"]),  # neither the axis nor a coordinate moves the mean
-             (np.r_[1e17, np.zeros(n - 1)], 1e-3, s["C"], s["pc"])]  # one coordinate stuck
+    cases = [
+        (s["mean"], 0.3, s["C"], s["pc"]),  # nothing holds
+        (s["mean"], 1e-14, s["C"], s["pc"] * 1e-3),  # tolx
+        (np.full(n, 1e17), 1e-3, s["C"], s["pc"]),  # neither the axis nor a coordinate moves the mean
+        (np.r_[1e17, np.zeros(n - 1)], 1e-3, s["C"], s["pc"]),
+    ]  # one coordinate stuck
     results = []
     for mean, sigma, C, pc in cases:
         for axis in range(n):

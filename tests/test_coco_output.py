@@ -66,14 +66,16 @@ def tiny(tmp_path_factory):
 
 def test_suite_entry_expands_functions_dims_instances(tmp_path):
     path = tmp_path / "s.toml"
-    path.write_text(textwrap.dedent("""
+    path.write_text(
+        textwrap.dedent("""
         name = "s"
         [[algorithms]]
         spec = "random_search"
         [[problems]]
         suite = { name = "bbob", functions = "1-24", dimensions = [2, 5, 10, 20], instances = "1-5" }
         stopping = { max_evals = 100 }
-        """))
+        """)
+    )
     study = load_study(path)
     assert len(study.problems) == 24 * 4 * 5
     p = study.problems[-1]
@@ -81,12 +83,15 @@ def test_suite_entry_expands_functions_dims_instances(tmp_path):
     assert p.tags == {"function": 24, "group": "weakly-structured", "n": 20, "instance": 5}
 
 
-@pytest.mark.parametrize("suite, match", [
-    ('{ name = "bbob", functions = "0-3", dimensions = [2], instances = "1" }', "each function must be"),
-    ('{ name = "bbob", functions = "1-3", dimensions = [], instances = "1" }', "must be a list of dimensions"),
-    ('{ name = "bbob", functions = "1-3", dimensions = [2], instances = [1, 1] }', "each instance once"),
-    ('{ name = "bbob", functions = "1", dimension = [2], instances = "1" }', "unknown key 'dimension'"),
-])
+@pytest.mark.parametrize(
+    "suite, match",
+    [
+        ('{ name = "bbob", functions = "0-3", dimensions = [2], instances = "1" }', "each function must be"),
+        ('{ name = "bbob", functions = "1-3", dimensions = [], instances = "1" }', "must be a list of dimensions"),
+        ('{ name = "bbob", functions = "1-3", dimensions = [2], instances = [1, 1] }', "each instance once"),
+        ('{ name = "bbob", functions = "1", dimension = [2], instances = "1" }', "unknown key 'dimension'"),
+    ],
+)
 def test_suite_entry_errors_name_the_bad_value(tmp_path, suite, match):
     path = tmp_path / "bad.toml"
     path.write_text(f'name = "b"\nalgorithms = ["random_search"]\n[[problems]]\nsuite = {suite}\n')
@@ -114,8 +119,11 @@ def test_coco_counts_are_the_evaluators(tiny):
 def test_dat_lines_are_the_trace(tiny):
     root, _, folders = tiny
     folder = folders["cma:bipop"]
-    lines = [ln.split() for ln in (folder / "data_f1" / "bbobexp_f1_DIM2.dat").read_text().splitlines()
-             if not ln.startswith("%")]
+    lines = [
+        ln.split()
+        for ln in (folder / "data_f1" / "bbobexp_f1_DIM2.dat").read_text().splitlines()
+        if not ln.startswith("%")
+    ]
     evals = np.array([int(ln[0]) for ln in lines])
     gaps = np.array([float(ln[2]) for ln in lines])
     assert np.all(gaps >= 0) and len(lines) > 4

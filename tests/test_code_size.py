@@ -25,6 +25,7 @@ DECLARATIVE_TABLES: dict[str, str] = {}
 # optframe/best_record.py and its finite differences in optframe/fdiff.py.
 ONE_MODULE_BY_DESIGN: dict[str, str] = {}
 
+
 def _sources() -> list[Path]:
     files = [p for d in ("optframe", "algorithms", "problems") for p in (ROOT / d).rglob("*.py")]
     files += (ROOT / "studies").glob("*.py")

@@ -45,12 +45,18 @@ def test_algorithm_conforms(name, check):
 
 #: Hedar problems at their default dimension, plus a few at other dimensions.
 HEDAR_CASES = [f"hedar:{hid}" for hid in sorted(HEDAR)] + [
-    "hedar:rosenbrock(n=3)", "hedar:michalewicz(n=5)", "hedar:trid(n=6)", "hedar:zakharov(n=7)"]
+    "hedar:rosenbrock(n=3)",
+    "hedar:michalewicz(n=5)",
+    "hedar:trid(n=6)",
+    "hedar:zakharov(n=7)",
+]
 #: Inverse kinematics (residuals and their Jacobian too).
 #: ``ik:urdf`` needs a file: it is checked on the URDF fixture that uses every joint kind.
 _URDF_FIXTURE = Path(__file__).parent / "fixtures" / "odd_arm.urdf"
 IK_CASES = [n for n in problems.names() if n.startswith("ik:") and n != "ik:urdf"] + [
-    "ik:puma560(position_only=True)", f"ik:urdf(file={str(_URDF_FIXTURE)!r}, tip='tcp')"]
+    "ik:puma560(position_only=True)",
+    f"ik:urdf(file={str(_URDF_FIXTURE)!r}, tip='tcp')",
+]
 
 
 @pytest.mark.parametrize("spec", HEDAR_CASES + IK_CASES)
@@ -86,7 +92,7 @@ class _BadGradient(optframe.Problem):
         super().__init__(-1.0, 1.0, n=2, name="bad-gradient", f_star=0.0, x_star=np.zeros(2))
 
     def _evaluate(self, X):
-        return (X ** 2).sum(axis=1)
+        return (X**2).sum(axis=1)
 
     def _gradient(self, X):
         return 2.0 * X + 1e-3  # off by a constant
@@ -160,8 +166,11 @@ def readme_package(tmp_path_factory):
     target = root / "site"
     # Without a local build backend pip fetches setuptools into an isolated build environment.
     isolation = ["--no-build-isolation"] if _build_backend_is_here() else []
-    pip = subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", *isolation,
-                          "--target", str(target), str(src)], capture_output=True, text=True)
+    pip = subprocess.run(
+        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", *isolation, "--target", str(target), str(src)],
+        capture_output=True,
+        text=True,
+    )
     assert pip.returncode == 0, f"pip could not install the README's package:\n{pip.stdout}\n{pip.stderr}"
     with pytest.MonkeyPatch.context() as mp:
         mp.syspath_prepend(str(target))
@@ -197,7 +206,12 @@ def test_the_readme_plugin_package_tests_pass_on_their_own(readme_package):
     # and the installed package only: what the plugin author's CI runs.
     target, tests = readme_package
     env = {**os.environ, "PYTHONPATH": str(target)}
-    run = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(tests)],
-                         capture_output=True, text=True, cwd=tests.parent, env=env)
+    run = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(tests)],
+        capture_output=True,
+        text=True,
+        cwd=tests.parent,
+        env=env,
+    )
     assert run.returncode == 0, run.stdout + run.stderr
     assert "2 passed" in run.stdout, run.stdout

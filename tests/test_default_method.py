@@ -10,8 +10,8 @@ import pytest
 import optframe
 
 README = pathlib.Path(__file__).resolve().parents[1] / "README.md"
-SNIPPET = '''for problem in ("hedar:rastrigin(n=10)", "hedar:rosenbrock(n=30)"):
-    res = optframe.minimize(problem, seed=0, max_evals=100_000, target=1e-6)'''
+SNIPPET = """for problem in ("hedar:rastrigin(n=10)", "hedar:rosenbrock(n=30)"):
+    res = optframe.minimize(problem, seed=0, max_evals=100_000, target=1e-6)"""
 
 
 def test_the_readme_shows_the_claim():

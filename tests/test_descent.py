@@ -56,6 +56,7 @@ def test_basin_memory_skips_a_known_basin_in_a_chain():
     r = optframe.make_algorithm("descent>descent").run(problem, seed=0, stopping=Stopping(max_evals=5000))
     assert r.stages[-1].nfev == 0 and "basin" in r.stages[-1].message  # it would start where the first ended
     problem, _ = _problem(_quadratic)
-    r = optframe.make_algorithm("descent>descent(remember=False)").run(problem, seed=0,
-                                                                        stopping=Stopping(max_evals=5000))
+    r = optframe.make_algorithm("descent>descent(remember=False)").run(
+        problem, seed=0, stopping=Stopping(max_evals=5000)
+    )
     assert r.stages[-1].nfev > 0

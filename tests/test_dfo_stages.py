@@ -27,8 +27,9 @@ def test_refines_the_handed_over_point_without_gradients(name):
 @pytest.mark.parametrize("name", STAGES)
 def test_own_cap_is_exact_and_the_chain_goes_on(name):
     problem, rec = make_sphere(with_gradient=False)
-    r = optframe.make_algorithm(f"{name}(maxeval=9)>bfgs").run(problem, x0=[0.9, 0.9, -0.9], seed=0,
-                                                             stopping=Stopping(max_evals=500))
+    r = optframe.make_algorithm(f"{name}(maxeval=9)>bfgs").run(
+        problem, x0=[0.9, 0.9, -0.9], seed=0, stopping=Stopping(max_evals=500)
+    )
     assert r.stages[0].nfev == 9 and r.stages[0].stop_reason == "budget"
     assert r.stages[1].nfev > 0 and r.nfev == rec.nfev
 
@@ -44,8 +45,9 @@ def test_run_budget_cuts_exactly(name):
 def test_first_step_is_a_fraction_of_the_box(name):
     problem, rec = make_sphere(with_gradient=False)
     x0 = np.array([0.0, 0.0, 0.0])
-    optframe.make_algorithm(f"{name}(step=0.05, maxeval=3)").run(problem, x0=x0, seed=0,
-                                                                  stopping=Stopping(max_evals=50))
+    optframe.make_algorithm(f"{name}(step=0.05, maxeval=3)").run(
+        problem, x0=x0, seed=0, stopping=Stopping(max_evals=50)
+    )
     moves = np.abs(rec.all_points[1:] - x0).max(axis=1)
     assert np.allclose(moves, 0.05 * 2.0)  # a twentieth of the range [-1, 1] (NLopt's own start would be tiny)
 

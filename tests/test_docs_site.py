@@ -30,15 +30,23 @@ def test_no_internal_link_of_the_built_site_is_dead():
 
 def test_the_link_checker_finds_a_dead_link_and_follows_no_external_one(tmp_path):
     (tmp_path / "guide").mkdir()
-    (tmp_path / "index.html").write_text('<a href="guide/page.html#top">ok</a> <a href="CONTRIBUTING.md">dead</a> '
-                                         '<a href="https://example.org/x.html">out</a> <a href="#here">anchor</a>')
+    (tmp_path / "index.html").write_text(
+        '<a href="guide/page.html#top">ok</a> <a href="CONTRIBUTING.md">dead</a> '
+        '<a href="https://example.org/x.html">out</a> <a href="#here">anchor</a>'
+    )
     (tmp_path / "guide" / "page.html").write_text('<a href="../index.html">up</a> <a href="missing.html">dead</a>')
     assert check_links.dead_links(tmp_path) == ["guide/page.html: missing.html", "index.html: CONTRIBUTING.md"]
 
 
 def test_the_gallery_holds_the_issues_examples():
-    assert EXAMPLES == ["plot_convergence", "plot_ecdf_peers", "plot_paper_figures", "plot_puma_table5",
-                        "plot_restarts_rastrigin", "plot_urdf_reach"]
+    assert EXAMPLES == [
+        "plot_convergence",
+        "plot_ecdf_peers",
+        "plot_paper_figures",
+        "plot_puma_table5",
+        "plot_restarts_rastrigin",
+        "plot_urdf_reach",
+    ]
 
 
 def test_the_checker_finds_a_missing_or_empty_figure(tmp_path):

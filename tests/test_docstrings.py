@@ -37,8 +37,10 @@ _SECTION = re.compile(r"^(\S[^\n]*)\n-{3,}\s*$", re.M)
 def sections(doc: str) -> dict[str, str]:
     """``{section title: its text}`` of a numpy-style docstring."""
     found = list(_SECTION.finditer(doc))
-    return {m.group(1).strip(): doc[m.end():found[i + 1].start() if i + 1 < len(found) else len(doc)]
-            for i, m in enumerate(found)}
+    return {
+        m.group(1).strip(): doc[m.end() : found[i + 1].start() if i + 1 < len(found) else len(doc)]
+        for i, m in enumerate(found)
+    }
 
 
 def documented_names(text: str) -> set[str]:
@@ -87,8 +89,9 @@ def problems(name: str) -> list[str]:
         params = _parameters(obj)
         listed = documented_names(found.get("Parameters", "") + found.get("Attributes", ""))
         if params and not ({"Parameters", "Attributes"} & set(found)):
-            out.append(f"{name}: its constructor takes {', '.join(params)} but it has no Parameters or "
-                       "Attributes section")
+            out.append(
+                f"{name}: its constructor takes {', '.join(params)} but it has no Parameters or Attributes section"
+            )
         elif params:
             missing = [p for p in params if p not in listed and p not in ("args", "kwargs")]
             if missing:
@@ -101,9 +104,17 @@ def problems(name: str) -> list[str]:
 PENDING: set[str] = set()
 
 
-@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(strict=True, reason="docstring fix pending "
-                                                                           "in a module another branch owns"))
-                                  if n in PENDING else n for n in NAMES])
+@pytest.mark.parametrize(
+    "name",
+    [
+        pytest.param(
+            n, marks=pytest.mark.xfail(strict=True, reason="docstring fix pending in a module another branch owns")
+        )
+        if n in PENDING
+        else n
+        for n in NAMES
+    ],
+)
 def test_every_public_name_has_a_numpy_style_docstring(name):
     assert problems(name) == []
 
@@ -117,8 +128,10 @@ def test_the_api_reference_lists_every_public_name():
 
 
 def test_the_section_parser_reads_numpy_style():
-    doc = ("Summary.\n\nParameters\n----------\nx, y : float\n    The point.\n**kw\n    Options.\n\n"
-           "Returns\n-------\nfloat\n")
+    doc = (
+        "Summary.\n\nParameters\n----------\nx, y : float\n    The point.\n**kw\n    Options.\n\n"
+        "Returns\n-------\nfloat\n"
+    )
     found = sections(doc)
     assert set(found) == {"Parameters", "Returns"}
     assert documented_names(found["Parameters"]) == {"x", "y", "kw"}

@@ -25,8 +25,9 @@ def booth_problem():
 
 def run_em(problem, seed=0, x0=None, stopping=None, **params):
     ev = optframe.Evaluator(problem)
-    out = EM(**params).run(ev, Start.of(x0, problem.lower, problem.upper), np.random.default_rng(seed),
-                           stopping or Stopping())
+    out = EM(**params).run(
+        ev, Start.of(x0, problem.lower, problem.upper), np.random.default_rng(seed), stopping or Stopping()
+    )
     return ev, out
 
 
@@ -250,8 +251,10 @@ def test_local_search_on_the_best_point_only():
 def test_em_with_local_search_runs_and_beats_no_local_search_on_average():
     problem = booth_problem()
     plain = [run_em(problem, seed=s, m=10, max_iter=20)[0].best_f for s in range(10)]
-    with_ls = [run_em(problem, seed=s, m=10, max_iter=20, local_search="all", delta=0.01, lsiter=5)[0].best_f
-               for s in range(10)]
+    with_ls = [
+        run_em(problem, seed=s, m=10, max_iter=20, local_search="all", delta=0.01, lsiter=5)[0].best_f
+        for s in range(10)
+    ]
     assert np.mean(with_ls) < np.mean(plain)
 
 
@@ -265,7 +268,7 @@ def test_parameters_are_validated():
 
 
 def test_em_needs_finite_bounds():
-    problem = optframe.FunctionProblem(lambda X: (X ** 2).sum(1), [(-1, None)], vectorized=True)
+    problem = optframe.FunctionProblem(lambda X: (X**2).sum(1), [(-1, None)], vectorized=True)
     with pytest.raises(optframe.BoundsError):
         optframe.make_algorithm("em").run(problem, seed=0)
 

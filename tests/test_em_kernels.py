@@ -136,7 +136,7 @@ def test_iterate_evaluates_only_the_moved_points_through_the_evaluator():
 
     def sphere(X):
         seen.append(X.copy())
-        return (X ** 2).sum(axis=1)
+        return (X**2).sum(axis=1)
 
     problem = optframe.FunctionProblem(sphere, [(-1, 1)] * 2, vectorized=True)
     ev = optframe.Evaluator(problem)
@@ -150,7 +150,7 @@ def test_iterate_evaluates_only_the_moved_points_through_the_evaluator():
     Y = iterate(ev, X, f, np.random.default_rng(1))  # draws the same lambdas
     assert ev.nfev == 5 + 4 and len(seen) == 2
     assert_close(np.sort(seen[1], axis=0), np.sort(expected[1:], axis=0))
-    np.testing.assert_allclose(f, (Y ** 2).sum(axis=1))
+    np.testing.assert_allclose(f, (Y**2).sum(axis=1))
     assert f[0] == f.min()  # best first again
 
 
@@ -160,7 +160,7 @@ def test_move_normalises_huge_and_denormal_forces(size):
     F = np.array([[0.0, 0.0], [size, -size]])  # ||F||^2 would overflow to inf, or underflow to 0
     Y, moved = np.empty_like(X), np.empty(1, dtype=np.int64)
     assert K.move(X, F, np.ones(2), np.full(2, -1.0), np.ones(2), Y, moved) == 1
-    np.testing.assert_allclose(Y[1], [2 ** -0.5, -(2 ** -0.5)], rtol=1e-15)
+    np.testing.assert_allclose(Y[1], [2**-0.5, -(2**-0.5)], rtol=1e-15)
 
 
 @pytest.mark.parametrize("all_points", [True, False])

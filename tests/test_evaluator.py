@@ -135,8 +135,9 @@ def test_user_exception_is_wrapped_with_the_failing_point():
         return 0.0
 
     ev = Evaluator(optframe.FunctionProblem(boom, [(-1, 1)] * 2, name="boomer"))
-    with pytest.raises(ObjectiveError,
-                       match=r"boomer: user function raised ZeroDivisionError: bad luck at x = \[0.5, 0.25\]") as info:
+    with pytest.raises(
+        ObjectiveError, match=r"boomer: user function raised ZeroDivisionError: bad luck at x = \[0.5, 0.25\]"
+    ) as info:
         ev(np.array([0.5, 0.25]))
     np.testing.assert_array_equal(info.value.x, [0.5, 0.25])
     assert isinstance(info.value.__cause__, ZeroDivisionError)
@@ -148,8 +149,9 @@ def test_exception_in_a_vectorised_problem_names_the_batch():
             raise RuntimeError("kaput")
 
     ev = Evaluator(Broken(-1, 1, n=2, name="broken"))
-    with pytest.raises(ObjectiveError,
-                       match=r"broken: objective raised RuntimeError: kaput at x = \[0, 0\] \(in a batch of 3\)"):
+    with pytest.raises(
+        ObjectiveError, match=r"broken: objective raised RuntimeError: kaput at x = \[0, 0\] \(in a batch of 3\)"
+    ):
         ev.batch(np.zeros((3, 2)))
 
 
@@ -217,20 +219,23 @@ def test_bad_evaluator_options(sphere):
 
 
 # --------------------------------------------------------------------- properties
-bounds_strategy = st.lists(
-    st.tuples(st.floats(-100, 100), st.floats(0, 50)), min_size=1, max_size=5
-)
+bounds_strategy = st.lists(st.tuples(st.floats(-100, 100), st.floats(0, 50)), min_size=1, max_size=5)
 
 
 @settings(max_examples=60, deadline=None)
-@given(bounds=bounds_strategy, budget=st.integers(1, 40), sizes=st.lists(st.integers(1, 12), min_size=1, max_size=10),
-       seed=st.integers(0, 2**32 - 1))
+@given(
+    bounds=bounds_strategy,
+    budget=st.integers(1, 40),
+    sizes=st.lists(st.integers(1, 12), min_size=1, max_size=10),
+    seed=st.integers(0, 2**32 - 1),
+)
 def test_property_budget_counts_and_bounds(bounds, budget, sizes, seed):
     lower = np.array([b[0] for b in bounds])
     upper = lower + np.array([b[1] for b in bounds])
     calls = []
-    problem = optframe.FunctionProblem(lambda X: calls.append(len(X)) or X.sum(axis=1), lower=lower, upper=upper,
-                                       vectorized=True)
+    problem = optframe.FunctionProblem(
+        lambda X: calls.append(len(X)) or X.sum(axis=1), lower=lower, upper=upper, vectorized=True
+    )
     ev = Evaluator(problem, max_evals=budget)
     rng = np.random.default_rng(seed)
     returned = 0
@@ -364,8 +369,9 @@ def test_box_check_agrees_with_the_plain_test(monkeypatch):
             for _ in range(5):
                 Y = X.copy()
                 i, j = rng.integers(k), rng.integers(n)
-                Y[i, j] = rng.choice([lower[j], upper[j], np.nextafter(lower[j], -np.inf),
-                                      np.nextafter(upper[j], np.inf), np.nan])
+                Y[i, j] = rng.choice(
+                    [lower[j], upper[j], np.nextafter(lower[j], -np.inf), np.nextafter(upper[j], np.inf), np.nan]
+                )
                 plain = bool(((Y >= lower) & (Y <= upper)).all())
                 assert box.contains(Y) == plain
                 assert [box.contains_point(y) for y in Y] == [bool(((y >= lower) & (y <= upper)).all()) for y in Y]

@@ -25,9 +25,22 @@ SHARED = Path(__file__).resolve().parents[2] / "shared" / "data" / "hedar_suite.
 #: Every (id, n) with an optimum in the data file.
 TABULATED = [(hid, e["n"]) for hid, info in FACTS.items() for e in info["optima"]]
 #: Dimensions not in the data file, where the optimum comes from the closed form.
-UNTABULATED = {"ackley": 3, "dixon_price": 7, "griewank": 7, "levy": 3, "perm": 5, "perm0": 3,
-               "powell": 12, "rastrigin": 7, "rosenbrock": 3, "schwefel": 7, "sphere": 1,
-               "sum_squares": 7, "trid": 5, "zakharov": 7}
+UNTABULATED = {
+    "ackley": 3,
+    "dixon_price": 7,
+    "griewank": 7,
+    "levy": 3,
+    "perm": 5,
+    "perm0": 3,
+    "powell": 12,
+    "rastrigin": 7,
+    "rosenbrock": 3,
+    "schwefel": 7,
+    "sphere": 1,
+    "sum_squares": 7,
+    "trid": 5,
+    "zakharov": 7,
+}
 CLOSED_FORM = [(hid, n) for hid, n in UNTABULATED.items()]
 CASES = TABULATED + CLOSED_FORM
 
@@ -82,10 +95,22 @@ def test_factories_show_their_default_dimension():
     assert all(FAMILY[hid].__doc__.startswith("Hedar ") for hid in FAMILY)
 
 
-@pytest.mark.parametrize("hid, n", [("sphere", 30), ("sum_squares", 20), ("dixon_price", 25),
-                                    ("powell", 24), ("trid", 10), ("perm", 4), ("perm0", 4),
-                                    ("michalewicz", 2), ("ackley", 2), ("shekel10", 4),
-                                    ("hartmann6", 6)])
+@pytest.mark.parametrize(
+    "hid, n",
+    [
+        ("sphere", 30),
+        ("sum_squares", 20),
+        ("dixon_price", 25),
+        ("powell", 24),
+        ("trid", 10),
+        ("perm", 4),
+        ("perm0", 4),
+        ("michalewicz", 2),
+        ("ackley", 2),
+        ("shekel10", 4),
+        ("hartmann6", 6),
+    ],
+)
 def test_default_dimension_is_hedars(hid, n):
     assert FAMILY[hid]().n == n
 
@@ -222,15 +247,26 @@ def test_vectorised_call_equals_row_by_row(case):
     assert isinstance(p.evaluate(X[0]), float) and p.evaluate(X[:0]).shape == (0,)
 
 
-@pytest.mark.parametrize("kernel, reference", [
-    (trig.sin_, np.sin), (trig.cos_, np.cos), (trig.sin_squared_, lambda t: np.sin(t) ** 2),
-    (trig.one_minus_cos_, lambda t: 1.0 - np.cos(t)),
-    (lambda t: trig.sin_cos_(t)[0], np.sin), (lambda t: trig.sin_cos_(t)[1], np.cos),
-])
+@pytest.mark.parametrize(
+    "kernel, reference",
+    [
+        (trig.sin_, np.sin),
+        (trig.cos_, np.cos),
+        (trig.sin_squared_, lambda t: np.sin(t) ** 2),
+        (trig.one_minus_cos_, lambda t: 1.0 - np.cos(t)),
+        (lambda t: trig.sin_cos_(t)[0], np.sin),
+        (lambda t: trig.sin_cos_(t)[1], np.cos),
+    ],
+)
 def test_tangent_kernels_match_numpy(kernel, reference):
-    theta = np.concatenate([np.random.default_rng(5).uniform(-1e4, 1e4, 20_000),
-                            np.random.default_rng(6).uniform(-4.0, 4.0, 20_000),
-                            np.pi * np.arange(-8, 9) / 4.0, [0.0, 1e-300, -1e-12]])
+    theta = np.concatenate(
+        [
+            np.random.default_rng(5).uniform(-1e4, 1e4, 20_000),
+            np.random.default_rng(6).uniform(-4.0, 4.0, 20_000),
+            np.pi * np.arange(-8, 9) / 4.0,
+            [0.0, 1e-300, -1e-12],
+        ]
+    )
     np.testing.assert_allclose(kernel(theta.copy()), reference(theta), rtol=0, atol=5e-16)
     assert kernel(np.zeros(3)).tolist() == reference(np.zeros(3)).tolist()  # exact at 0
     tiny = np.array([1e-20, -3e-9])
@@ -244,18 +280,21 @@ def test_integer_power_in_place():
 
 
 # ------------------------------------------------------------------------- errors
-@pytest.mark.parametrize("hid, n, words", [
-    ("booth", 3, ["n = 2", "n = 3"]),
-    ("hartmann6", 3, ["n = 6", "n = 3"]),
-    ("power_sum", 5, ["n = 4", "n = 5"]),
-    ("powell", 6, ["multiple of 4", "n = 6"]),
-    ("powell", 0, ["multiple of 4", "n = 0"]),
-    ("levy", 1, ["n >= 2", "n = 1"]),
-    ("rosenbrock", 1, ["n >= 2", "n = 1"]),
-    ("sphere", 0, ["n >= 1", "n = 0"]),
-    ("trid", 2.5, ["integer", "2.5"]),
-    ("sphere", True, ["integer", "True"]),
-])
+@pytest.mark.parametrize(
+    "hid, n, words",
+    [
+        ("booth", 3, ["n = 2", "n = 3"]),
+        ("hartmann6", 3, ["n = 6", "n = 3"]),
+        ("power_sum", 5, ["n = 4", "n = 5"]),
+        ("powell", 6, ["multiple of 4", "n = 6"]),
+        ("powell", 0, ["multiple of 4", "n = 0"]),
+        ("levy", 1, ["n >= 2", "n = 1"]),
+        ("rosenbrock", 1, ["n >= 2", "n = 1"]),
+        ("sphere", 0, ["n >= 1", "n = 0"]),
+        ("trid", 2.5, ["integer", "2.5"]),
+        ("sphere", True, ["integer", "True"]),
+    ],
+)
 def test_bad_dimension_is_a_clear_value_error(hid, n, words):
     with pytest.raises(ValueError) as info:
         FAMILY[hid](n=n)
@@ -305,8 +344,11 @@ def test_metadata_for_reports():
     assert FAMILY["booth"]().name == "hedar:booth" and not FAMILY["booth"]().variable_dimension
     for hid in FACTS:
         q = FAMILY[hid]()
-        assert q.hedar_id == hid and q.spec == q.name and q.family in {
-            "bowl", "plate", "valley", "steep", "multimodal", "polynomial", "kernel"}
+        assert (
+            q.hedar_id == hid
+            and q.spec == q.name
+            and q.family in {"bowl", "plate", "valley", "steep", "multimodal", "polynomial", "kernel"}
+        )
 
 
 def test_domains():

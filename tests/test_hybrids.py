@@ -13,9 +13,15 @@ from support import make_sphere
 
 #: Table 3's functions with the paper's EM iterations.
 TABLE3 = [
-    ("hedar:beale", 30), ("hedar:hump", 30), ("hedar:matyas", 30), ("hedar:sum_squares(n=5)", 30),
-    ("hedar:zakharov(n=2)", 30), ("hedar:levy(n=2)", 30), ("hedar:trid(n=6)", 100),
-    ("hedar:michalewicz(n=2)", 30), ("hedar:michalewicz(n=5)", 100),
+    ("hedar:beale", 30),
+    ("hedar:hump", 30),
+    ("hedar:matyas", 30),
+    ("hedar:sum_squares(n=5)", 30),
+    ("hedar:zakharov(n=2)", 30),
+    ("hedar:levy(n=2)", 30),
+    ("hedar:trid(n=6)", 100),
+    ("hedar:michalewicz(n=2)", 30),
+    ("hedar:michalewicz(n=5)", 100),
 ]
 
 
@@ -43,8 +49,17 @@ def test_em_mdfp_ik_hands_over_at_the_em_target():
     assert mdfp_stage.nfev > 0 and r.fun < 1e-10
 
 
-@pytest.mark.parametrize("spec", ["em>bfgs", "em>dfp", "em>ccd", "em>mdfp(step=0.5)", "random_search(max_iter=3)>bfgs",
-                                  "em(m=5, max_iter=5)>bfgs>ccd"])
+@pytest.mark.parametrize(
+    "spec",
+    [
+        "em>bfgs",
+        "em>dfp",
+        "em>ccd",
+        "em>mdfp(step=0.5)",
+        "random_search(max_iter=3)>bfgs",
+        "em(m=5, max_iter=5)>bfgs>ccd",
+    ],
+)
 def test_any_global_stage_composes_with_any_local_stage(spec):
     problem, rec = make_sphere()
     r = optframe.make_algorithm(spec).run(problem, seed=0, stopping=optframe.Stopping(max_evals=5000))

@@ -207,11 +207,14 @@ def test_batch_errors_are_those_of_the_returned_configurations(name):
     assert res.success.sum() == 11
 
 
-@pytest.mark.parametrize("bad, message", [
-    (np.zeros((0, 4, 4)), r"shape \(k, 4, 4\) with k >= 1"),
-    (np.full((2, 4, 4), math.nan), "target 0 of 2: non-finite"),
-    (np.array([np.eye(4), 2 * np.eye(4)]), "target 1 of 2: no rigid transform"),
-])
+@pytest.mark.parametrize(
+    "bad, message",
+    [
+        (np.zeros((0, 4, 4)), r"shape \(k, 4, 4\) with k >= 1"),
+        (np.full((2, 4, 4), math.nan), "target 0 of 2: non-finite"),
+        (np.array([np.eye(4), 2 * np.eye(4)]), "target 1 of 2: no rigid transform"),
+    ],
+)
 def test_bad_batches_are_one_line_errors(bad, message):
     with pytest.raises(ValueError, match=message):
         solve_ik_batch("puma560", bad)

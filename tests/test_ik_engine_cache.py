@@ -71,11 +71,19 @@ CALLER = "from numba import njit\n\nfrom .callee import f\n\n\n@njit(cache=True)
 
 
 def _run(root: Path, guard: bool) -> int:
-    env = dict(os.environ, PYTHONPATH=str(root) + os.pathsep + os.environ.get("PYTHONPATH", ""),
-               GUARD=engine_cache.__file__ if guard else "")
+    env = dict(
+        os.environ,
+        PYTHONPATH=str(root) + os.pathsep + os.environ.get("PYTHONPATH", ""),
+        GUARD=engine_cache.__file__ if guard else "",
+    )
     env.pop("NUMBA_CACHE_DIR", None)  # (the cache beside the sources, as for the engine)
-    out = subprocess.run([sys.executable, "-c", "import pkg.caller as c; print(c.g())"], env=env,
-                         capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", "import pkg.caller as c; print(c.g())"],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     return int(out.stdout.split()[-1])
 
 

@@ -232,14 +232,17 @@ def test_general_chain_with_offsets_and_prismatic_axes_against_composition():
     assert np.isinf(released.lower).all() and released.joints is None
 
 
-@pytest.mark.parametrize("kw, message", [
-    (dict(axis=[[0, 0, 2.0]]), "is not a unit vector"),
-    (dict(axis=np.zeros((0, 3))), "n >= 1"),
-    (dict(fixed=np.array([np.eye(4)] * 3)), "needs 2 fixed transforms"),
-    (dict(lower=[1.0], upper=[-1.0]), "bad limits"),
-    (dict(offset=[math.nan]), "offsets must be finite"),
-    (dict(fixed=np.array([np.eye(4), 2 * np.eye(4)])), "rigid transform"),
-])
+@pytest.mark.parametrize(
+    "kw, message",
+    [
+        (dict(axis=[[0, 0, 2.0]]), "is not a unit vector"),
+        (dict(axis=np.zeros((0, 3))), "n >= 1"),
+        (dict(fixed=np.array([np.eye(4)] * 3)), "needs 2 fixed transforms"),
+        (dict(lower=[1.0], upper=[-1.0]), "bad limits"),
+        (dict(offset=[math.nan]), "offsets must be finite"),
+        (dict(fixed=np.array([np.eye(4), 2 * np.eye(4)])), "rigid transform"),
+    ],
+)
 def test_serial_chain_rejects_bad_input(kw, message):
     from optframe.problems.ik import SerialChain
 

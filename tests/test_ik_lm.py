@@ -36,7 +36,7 @@ class NoResiduals(Problem):
         super().__init__(-1.0, 1.0, n=2, name="plain")
 
     def _evaluate(self, X):
-        return (X ** 2).sum(axis=1)
+        return (X**2).sum(axis=1)
 
     def judge(self, x, fun, atol=1e-6):
         return fun <= atol
@@ -132,8 +132,7 @@ class NaNResiduals(Rosenbrock):
 
 
 def test_evaluator_residuals_non_finite_ends_the_run():
-    res = optframe.Chain.from_spec("lm").run(NaNResiduals(), x0=[0.9, 0.0], seed=0,
-                                             stopping=Stopping(max_evals=50))
+    res = optframe.Chain.from_spec("lm").run(NaNResiduals(), x0=[0.9, 0.0], seed=0, stopping=Stopping(max_evals=50))
     assert res.stop_reason == "nonfinite"
 
 

@@ -49,7 +49,7 @@ def test_residual_jacobian_matches_finite_differences(name, orientation):
     X = p.arm.random_configurations(np.random.default_rng(2), 100)
     r, J = p.residuals(X), p.residual_jacobian(X)
     assert r.shape == (100, 6 if orientation == "paper" else 12)
-    np.testing.assert_allclose((r ** 2).sum(axis=1), p.evaluate(X), rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose((r**2).sum(axis=1), p.evaluate(X), rtol=1e-12, atol=1e-14)
     num = np.swapaxes(fd_gradient(p.residuals, X), 1, 2)  # (k, m, n)
     np.testing.assert_allclose(J, num, atol=1e-7)
 
@@ -65,8 +65,8 @@ def test_objective_terms_by_hand():
     do_frame = sum(np.sum((Rd[:, j] - T[:3, j]) ** 2) for j in range(3))
     target = p.target
     assert IKProblem(p.arm, target, position="norm").evaluate(x) == pytest.approx(dp + do_paper)
-    assert IKProblem(p.arm, target).evaluate(x) == pytest.approx(dp ** 2 + do_paper)
-    assert IKProblem(p.arm, target, orientation="frame", w_rot=3).evaluate(x) == pytest.approx(dp ** 2 + 3 * do_frame)
+    assert IKProblem(p.arm, target).evaluate(x) == pytest.approx(dp**2 + do_paper)
+    assert IKProblem(p.arm, target, orientation="frame", w_rot=3).evaluate(x) == pytest.approx(dp**2 + 3 * do_frame)
     phi = rotation_angle(Rd, T[:3, :3])
     assert do_frame == pytest.approx(4 * (1 - math.cos(phi)))
 

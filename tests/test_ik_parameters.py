@@ -26,8 +26,12 @@ def target():
 
 @pytest.mark.parametrize("value", [-1.0, 0.0, math.nan, math.inf, -math.inf, "tight", True])
 def test_tol_pos_must_be_finite_and_positive(value):
-    with pytest.raises(ValueError, match=f"tol_pos must be a finite positive number .*{value!r}"
-                       if not isinstance(value, str) else "tol_pos must be a positive number"):
+    with pytest.raises(
+        ValueError,
+        match=f"tol_pos must be a finite positive number .*{value!r}"
+        if not isinstance(value, str)
+        else "tol_pos must be a positive number",
+    ):
         solve_ik("puma560", target(), tol_pos=value, seed=0)
 
 
@@ -57,22 +61,34 @@ def test_a_few_restarts_are_honoured_exactly():
     for restarts in (1, 3, 8, 20):
         res = solve_ik("puma560", unreachable, restarts=restarts, seed=0)
         # Never more; fewer only when the stall rule (10 repeats of the closest pose) stops it.
-        assert not res.success and (res.starts == restarts or (
-            restarts > 10 and res.starts < restarts and "stall rule" in res.message)), (restarts, res.starts)
+        assert not res.success and (
+            res.starts == restarts or (restarts > 10 and res.starts < restarts and "stall rule" in res.message)
+        ), (restarts, res.starts)
         full = IKSolver("puma560", restarts=restarts, fail_repeat=0).solve(unreachable, seed=0)
         assert full.starts == restarts
 
 
-@pytest.mark.parametrize("kw", [dict(max_time=0), dict(max_time=-1.0), dict(max_time=math.nan), dict(max_evals=0),
-                                dict(max_evals=1.5)])
+@pytest.mark.parametrize(
+    "kw", [dict(max_time=0), dict(max_time=-1.0), dict(max_time=math.nan), dict(max_evals=0), dict(max_evals=1.5)]
+)
 def test_time_and_budget_must_be_positive(kw):
     name = next(iter(kw))
     with pytest.raises(ValueError, match=name):
         solve_ik("puma560", target(), seed=0, method="lm", **kw)
 
 
-@pytest.mark.parametrize("kw", [dict(batch=0), dict(max_iter=0), dict(screen=-1), dict(patience=0),
-                                dict(fail_repeat=-1), dict(tol_pos=-1.0), dict(restarts=0)])
+@pytest.mark.parametrize(
+    "kw",
+    [
+        dict(batch=0),
+        dict(max_iter=0),
+        dict(screen=-1),
+        dict(patience=0),
+        dict(fail_repeat=-1),
+        dict(tol_pos=-1.0),
+        dict(restarts=0),
+    ],
+)
 def test_solver_options_must_be_sane(kw):
     with pytest.raises(ValueError, match=next(iter(kw))):
         IKSolver("puma560", **kw)
@@ -85,11 +101,14 @@ def test_problem_tolerances_are_checked_in_study_specs():
         make_problem("ik:puma560(tol_rot=0)")
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--tol-pos", "-1"], "tol_pos must be a finite positive number (m), got -1.0"),
-    (["--tol-rot", "nan"], "tol_rot must be a finite positive number (rad), got nan"),
-    (["--restarts", "0"], "restarts must be a whole number from 1 to 1e+06, got 0"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--tol-pos", "-1"], "tol_pos must be a finite positive number (m), got -1.0"),
+        (["--tol-rot", "nan"], "tol_rot must be a finite positive number (rad), got nan"),
+        (["--restarts", "0"], "restarts must be a whole number from 1 to 1e+06, got 0"),
+    ],
+)
 def test_cli_refuses_nonsense_with_one_line(capsys, args, message):
     assert ik_main(PUMA_FROM + args) == 2
     err = capsys.readouterr().err

@@ -18,7 +18,7 @@ README = pathlib.Path(__file__).resolve().parents[1] / "README.md"
 def _section() -> str:
     text = README.read_text()
     start = text.index("### Your own robot")
-    return text[start:text.index("\n## ", start)]
+    return text[start : text.index("\n## ", start)]
 
 
 def test_your_own_robot_example_runs(tmp_path, monkeypatch, capsys):

@@ -153,16 +153,18 @@ def test_evaluator_based_methods(method):
 
 
 def test_evaluator_based_all_solutions():
-    res = solve_ik("puma560", table5_target(), method="lm", seed=0, restarts=60, all_solutions=True,
-                   release_limits=True)
+    res = solve_ik(
+        "puma560", table5_target(), method="lm", seed=0, restarts=60, all_solutions=True, release_limits=True
+    )
     assert res.success and 2 <= len(res.solutions) <= 8
     for s in res.solutions:
         assert s.position_error <= 1e-6 and s.rotation_error <= 1e-6
 
 
 def test_paper_objective_with_em_mdfp_reports_true_errors():
-    res = solve_ik("puma560", table5_target(), method="em-mdfp-ik", orientation="paper", seed=0, restarts=1,
-                   max_evals=5000)
+    res = solve_ik(
+        "puma560", table5_target(), method="em-mdfp-ik", orientation="paper", seed=0, restarts=1, max_evals=5000
+    )
     assert res.starts == 1
     assert math.isfinite(res.position_error) and math.isfinite(res.rotation_error)
     assert res.success == (res.position_error <= 1e-6 and res.rotation_error <= 1e-6)
@@ -190,8 +192,12 @@ def test_cli_register_adds_ik_command():
 
 
 def test_cli_prints_degrees_and_errors(capsys):
-    assert ik_main(["puma560", "--from-joints", "15", "25", "35", "45", "55", "65", "--all", "--release-limits",
-                    "--seed", "0"]) == 0
+    assert (
+        ik_main(
+            ["puma560", "--from-joints", "15", "25", "35", "45", "55", "65", "--all", "--release-limits", "--seed", "0"]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     assert "8 distinct solution(s)" in out
     assert "45.0000" in out and "pos err" in out and "rot err" in out
@@ -201,8 +207,23 @@ def test_cli_pose_with_rotation_json_and_plot(tmp_path, capsys):
     png = tmp_path / "arm.png"
     rot = [str(v) for v in PUMA_ROTATION.reshape(-1)]
     with pytest.warns(UserWarning):
-        code = ik_main(["puma560", "--pose", "0.7353", "0.386", "0.682", "--rot", *rot, "--seed", "0",
-                        "--release-limits", "--json", "--plot", str(png)])
+        code = ik_main(
+            [
+                "puma560",
+                "--pose",
+                "0.7353",
+                "0.386",
+                "0.682",
+                "--rot",
+                *rot,
+                "--seed",
+                "0",
+                "--release-limits",
+                "--json",
+                "--plot",
+                str(png),
+            ]
+        )
     assert code == 0
     data = json.loads(capsys.readouterr().out)
     assert data["success"] and data["position_error_m"] <= 1e-6
@@ -210,8 +231,10 @@ def test_cli_pose_with_rotation_json_and_plot(tmp_path, capsys):
 
 
 def test_cli_quaternion_unreachable_and_errors(capsys):
-    assert ik_main(["puma560", "--pose", "3", "0", "0", "--quat", "1", "0", "0", "0", "--seed", "0",
-                    "--restarts", "16"]) == 1
+    assert (
+        ik_main(["puma560", "--pose", "3", "0", "0", "--quat", "1", "0", "0", "0", "--seed", "0", "--restarts", "16"])
+        == 1
+    )
     assert "FAILURE" in capsys.readouterr().out
     assert ik_main(["puma560"]) == 2
     assert ik_main(["puma560", "--from-joints", "1", "2"]) == 2

@@ -65,8 +65,9 @@ RTB_DATA = {
 
 def manufacturer(name: str) -> tuple[str, str, str]:
     if name in RTB_DATA:
-        rtbdata = pytest.importorskip("rtbdata",
-                                      reason="rtb-data is not installed (optional: pip install 'optframe[robots]')")
+        rtbdata = pytest.importorskip(
+            "rtbdata", reason="rtb-data is not installed (optional: pip install 'optframe[robots]')"
+        )
         file, base, tip = RTB_DATA[name]
         return str(pathlib.Path(rtbdata.__file__).parent / "xacro" / file), base, tip
     d = robots_dir()
@@ -128,8 +129,9 @@ def test_catalog_urdf_reproduces_the_dh_path(name):
 
 def test_catalog_urdf_keeps_base_tool_and_offsets():
     base = make_target(position=[0.1, 0.2, 0.3], quaternion=np.array([0.9, 0.1, 0.3, 0.2]) / math.sqrt(0.95)).T
-    dh = get_robot("stanford").replace(base=base,
-                                       tool=make_target(position=[0, 0, 0.1], quaternion=[0.8, 0.0, 0.6, 0.0]).T)
+    dh = get_robot("stanford").replace(
+        base=base, tool=make_target(position=[0, 0, 0.1], quaternion=[0.8, 0.0, 0.6, 0.0]).T
+    )
     arm = Arm.from_urdf(dh.to_urdf(), base_link="world", tip_link="tool")
     Q = configurations(dh, 50)
     np.testing.assert_allclose(arm.fk(Q), dh.fk(Q), rtol=0, atol=1e-12)
@@ -206,7 +208,7 @@ def pinocchio_fk(text: str, tip: str, names: tuple[str, ...], Q: np.ndarray) -> 
         for name, v in zip(names, q, strict=True):
             joint = model.joints[model.getJointId(name)]
             if joint.nq == 2:  # continuous joints: (cos, sin)
-                x[joint.idx_q:joint.idx_q + 2] = math.cos(v), math.sin(v)
+                x[joint.idx_q : joint.idx_q + 2] = math.cos(v), math.sin(v)
             else:
                 x[joint.idx_q] = v
         pin.framesForwardKinematics(model, data, x)
@@ -215,8 +217,12 @@ def pinocchio_fk(text: str, tip: str, names: tuple[str, ...], Q: np.ndarray) -> 
 
 
 def _descriptions() -> list[str]:
-    return ([f"catalog:{n}" for n in robot_names()] + ["fixture"] + [f"maker:{n}" for n in MANUFACTURER]
-            + [f"maker:{n}" for n in RTB_DATA])
+    return (
+        [f"catalog:{n}" for n in robot_names()]
+        + ["fixture"]
+        + [f"maker:{n}" for n in MANUFACTURER]
+        + [f"maker:{n}" for n in RTB_DATA]
+    )
 
 
 def _load(which: str) -> tuple[str, str, str]:
@@ -256,33 +262,58 @@ def _robot(body: str) -> str:
 
 def _joint(name, kind, parent, child, extra=""):
     limit = '<limit lower="-1" upper="1" effort="1" velocity="1"/>' if kind in ("revolute", "prismatic") else ""
-    return (f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
-            f'<axis xyz="0 0 1"/>{limit}{extra}</joint>')
+    return (
+        f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+        f'<axis xyz="0 0 1"/>{limit}{extra}</joint>'
+    )
 
 
 CHAIN = _joint("j1", "revolute", "a", "b") + _joint("j2", "revolute", "b", "c")
 BAD = {
-    "mimic": (_joint("j1", "revolute", "a", "b") + _joint("j2", "revolute", "b", "c", '<mimic joint="j1"/>'),
-              {}, "joint 'j2' mimics 'j1': coupled joints are not supported"),
-    "floating": (_joint("j1", "floating", "a", "b") + _joint("j2", "revolute", "b", "c"), {},
-                 "joint 'j1' is floating: a serial chain takes revolute, continuous, prismatic and fixed joints"),
+    "mimic": (
+        _joint("j1", "revolute", "a", "b") + _joint("j2", "revolute", "b", "c", '<mimic joint="j1"/>'),
+        {},
+        "joint 'j2' mimics 'j1': coupled joints are not supported",
+    ),
+    "floating": (
+        _joint("j1", "floating", "a", "b") + _joint("j2", "revolute", "b", "c"),
+        {},
+        "joint 'j1' is floating: a serial chain takes revolute, continuous, prismatic and fixed joints",
+    ),
     "planar": (_joint("j1", "revolute", "a", "b") + _joint("j2", "planar", "b", "c"), {}, "joint 'j2' is planar"),
     "missing tip": (CHAIN, {"tip_link": "cc"}, "tip_link: unknown link 'cc'; did you mean 'c'?"),
     "missing base": (CHAIN, {"base_link": "root"}, "base_link: unknown link 'root'"),
     "tip above base": (CHAIN, {"base_link": "b", "tip_link": "a"}, "tip link 'a' is not below base link 'b'"),
-    "closed chain": (CHAIN + _joint("j3", "revolute", "a", "c"), {"tip_link": "c"},
-                     "closed chain: link 'c' is the child of joints 'j2' and 'j3'"),
-    "no limit": (_joint("j1", "revolute", "a", "b").replace('<limit lower="-1" upper="1" effort="1" velocity="1"/>',
-                                                            ""),
-                 {"base_link": "a", "tip_link": "b"}, "joint 'j1' (revolute) has no <limit>"),
-    "empty range": (_joint("j1", "prismatic", "a", "b").replace('lower="-1" upper="1"', ""),
-                    {"base_link": "a", "tip_link": "b"}, "joint 'j1' (prismatic) has the empty range [0, 0]"),
-    "zero axis": (_joint("j1", "revolute", "a", "b").replace('xyz="0 0 1"', 'xyz="0 0 0"'),
-                  {"base_link": "a", "tip_link": "b"}, "joint 'j1' has the axis [0.0, 0.0, 0.0]"),
-    "only fixed": (_joint("j1", "fixed", "a", "b"), {"base_link": "a", "tip_link": "b"},
-                   "no moving joint between base link 'a'"),
-    "two leaves": (_joint("j1", "revolute", "a", "b") + _joint("j2", "revolute", "a", "c"), {},
-                   "give tip_link: the links below 'a' end in 2 leaves ['b', 'c']"),
+    "closed chain": (
+        CHAIN + _joint("j3", "revolute", "a", "c"),
+        {"tip_link": "c"},
+        "closed chain: link 'c' is the child of joints 'j2' and 'j3'",
+    ),
+    "no limit": (
+        _joint("j1", "revolute", "a", "b").replace('<limit lower="-1" upper="1" effort="1" velocity="1"/>', ""),
+        {"base_link": "a", "tip_link": "b"},
+        "joint 'j1' (revolute) has no <limit>",
+    ),
+    "empty range": (
+        _joint("j1", "prismatic", "a", "b").replace('lower="-1" upper="1"', ""),
+        {"base_link": "a", "tip_link": "b"},
+        "joint 'j1' (prismatic) has the empty range [0, 0]",
+    ),
+    "zero axis": (
+        _joint("j1", "revolute", "a", "b").replace('xyz="0 0 1"', 'xyz="0 0 0"'),
+        {"base_link": "a", "tip_link": "b"},
+        "joint 'j1' has the axis [0.0, 0.0, 0.0]",
+    ),
+    "only fixed": (
+        _joint("j1", "fixed", "a", "b"),
+        {"base_link": "a", "tip_link": "b"},
+        "no moving joint between base link 'a'",
+    ),
+    "two leaves": (
+        _joint("j1", "revolute", "a", "b") + _joint("j2", "revolute", "a", "c"),
+        {},
+        "give tip_link: the links below 'a' end in 2 leaves ['b', 'c']",
+    ),
     "two roots": (_joint("j1", "revolute", "a", "b"), {}, "give base_link: the links ['a', 'c'] have no parent joint"),
 }
 
@@ -342,8 +373,28 @@ def test_urdf_in_study_specs_and_the_cli(tmp_path, capsys):
     path.write_text(get_robot("puma560").to_urdf())
     problem = make_problem(f"ik:urdf(file='{path}', base='world', tip='tool', joints=[0.1, 0.2, 0.3, 0.4, 0.5, 0.6])")
     assert problem.n == 6 and problem.judge(np.array([0.1, 0.2, 0.3, 0.4, 0.5, 0.6]), 0.0)
-    assert ik_main(["--urdf", str(path), "--base", "world", "--tip", "tool", "--from-joints", "15", "25", "35",
-                    "45", "55", "65", "--seed", "1"]) == 0
+    assert (
+        ik_main(
+            [
+                "--urdf",
+                str(path),
+                "--base",
+                "world",
+                "--tip",
+                "tool",
+                "--from-joints",
+                "15",
+                "25",
+                "35",
+                "45",
+                "55",
+                "65",
+                "--seed",
+                "1",
+            ]
+        )
+        == 0
+    )
     assert "success" in capsys.readouterr().out
     assert ik_main(["--urdf", str(path), "--tip", "nope", "--pose", "0.5", "0", "0.5"]) == 2
     err = capsys.readouterr().err
@@ -356,7 +407,7 @@ def test_a_study_file_runs_ik_on_a_urdf(tmp_path):
     path = tmp_path / "puma.urdf"
     path.write_text(get_robot("puma560").to_urdf())
     study = tmp_path / "study.toml"
-    study.write_text(f'''
+    study.write_text(f"""
 name = "urdf-study"
 seed = 1
 repetitions = 2
@@ -369,7 +420,7 @@ spec = "lm"
 [[problems]]
 label = "puma as URDF"
 spec = "ik:urdf(file='{path}', base='world', tip='tool', joints=[0.1, 0.2, 0.3, 0.4, 0.5, 0.6], orientation='frame')"
-''')
+""")
     run = run_study(load_study(study), executor="serial", store=tmp_path / "s.sqlite", progress=False)
     assert (run.total, run.done, run.failed) == (2, 2, 0)
 

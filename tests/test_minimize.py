@@ -30,8 +30,9 @@ def test_vectorised_callable_and_scipy_bounds():
         calls.append(X.shape)
         return ((X - 0.25) ** 2).sum(axis=1)
 
-    res = optframe.minimize(batch, Bounds([-1, -1], [1, 1]), vectorized=True, method=RS, seed=0, max_evals=500,
-                            batch=50)
+    res = optframe.minimize(
+        batch, Bounds([-1, -1], [1, 1]), vectorized=True, method=RS, seed=0, max_evals=500, batch=50
+    )
     assert all(shape[0] == 50 for shape in calls) and res.nfev == 500
 
 
@@ -82,8 +83,14 @@ def test_registry_name(monkeypatch):
 
 def test_callback_sees_iterations_and_can_stop():
     seen = []
-    res = optframe.minimize(sphere, [(-1, 1)] * 2, method=RS, seed=0, max_evals=10_000,
-                            callback=lambda info: seen.append(info.nit) or info.nit == 3)
+    res = optframe.minimize(
+        sphere,
+        [(-1, 1)] * 2,
+        method=RS,
+        seed=0,
+        max_evals=10_000,
+        callback=lambda info: seen.append(info.nit) or info.nit == 3,
+    )
     assert seen == [1, 2, 3] and res.stop_reason == "callback" and res.nit == 3
 
 
@@ -95,8 +102,9 @@ def test_max_iter_and_time():
 
 
 def test_chain_shares_one_budget_and_reports_stages():
-    res = optframe.minimize(sphere, [(-1, 1)] * 2, method="random_search(max_iter=2)>random_search(batch=10)",
-                            seed=0, max_evals=250)
+    res = optframe.minimize(
+        sphere, [(-1, 1)] * 2, method="random_search(max_iter=2)>random_search(batch=10)", seed=0, max_evals=250
+    )
     assert [s.nfev for s in res.stages] == [200, 50]
     assert res.nfev == 250 and res.stop_reason == "budget"
     assert res.stages[0].stop_reason == "max_iter"
@@ -117,9 +125,13 @@ def test_multistart_stage_refines_the_top_points():
 
     optframe.register_algorithm("test_population", Fixed)
     try:
-        res = optframe.minimize(sphere, [(-1, 1)] * 2,
-                                method="test_population>random_search(max_iter=1, batch=5, top=2)", seed=0,
-                                max_evals=100)
+        res = optframe.minimize(
+            sphere,
+            [(-1, 1)] * 2,
+            method="test_population>random_search(max_iter=1, batch=5, top=2)",
+            seed=0,
+            max_evals=100,
+        )
     finally:
         optframe.registry.algorithms.remove("test_population")
     refine = res.stages[1]

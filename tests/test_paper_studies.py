@@ -40,8 +40,9 @@ def test_the_suite_includes_every_part_once():
 
 def test_the_command_line_checks_the_suite():
     exe = shutil.which("optframe", path=str(Path(sys.executable).parent)) or "optframe"
-    out = subprocess.run([exe, "study", "check", "studies/paper.toml"], cwd=ROOT, capture_output=True, text=True,
-                         timeout=120)
+    out = subprocess.run(
+        [exe, "study", "check", "studies/paper.toml"], cwd=ROOT, capture_output=True, text=True, timeout=120
+    )
     assert out.returncode == 0, out.stderr
     assert "suite 'paper' is valid: 8 studies" in out.stdout
 
@@ -174,8 +175,14 @@ def test_ik_run_metrics_hold_the_true_errors():
     p = optframe.make_problem("ik:puma560(release_limits=True)")
     exact = np.radians([15.0, 25.0, 35.0, 45.0, 55.0, 65.0])
     m = p.run_metrics(exact)
-    assert set(m) == {"position_error", "angle_error", "angle_error_deg", "inside_limits", "within_arm_limits",
-                      "paper_e"}
+    assert set(m) == {
+        "position_error",
+        "angle_error",
+        "angle_error_deg",
+        "inside_limits",
+        "within_arm_limits",
+        "paper_e",
+    }
     assert m["position_error"] < 1e-12 and m["angle_error"] < 1e-12 and m["inside_limits"] and m["within_arm_limits"]
     q = exact + np.radians([0.0, 0.0, 0.0, 0.0, 0.0, 1.0])  # turn the last joint by 1 deg
     m = p.run_metrics(q)

@@ -29,10 +29,26 @@ pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")  # scipy's BFGS/D
 
 PEERS = sorted(n for n in algorithms.names() if n.startswith(("scipy:", "nlopt:")))
 EXPECTED = {
-    "scipy:de", "scipy:dual_annealing", "scipy:shgo", "scipy:direct", "scipy:basinhopping",
-    "scipy:lbfgsb", "scipy:slsqp", "scipy:powell", "scipy:nelder_mead", "scipy:trust_constr",
-    "nlopt:gn_mlsl_lds", "nlopt:g_mlsl_lds", "nlopt:gn_crs2_lm", "nlopt:gn_isres", "nlopt:gn_direct_l",
-    "nlopt:gn_esch", "nlopt:ld_lbfgs", "nlopt:ld_slsqp", "nlopt:ln_bobyqa", "nlopt:ln_neldermead",
+    "scipy:de",
+    "scipy:dual_annealing",
+    "scipy:shgo",
+    "scipy:direct",
+    "scipy:basinhopping",
+    "scipy:lbfgsb",
+    "scipy:slsqp",
+    "scipy:powell",
+    "scipy:nelder_mead",
+    "scipy:trust_constr",
+    "nlopt:gn_mlsl_lds",
+    "nlopt:g_mlsl_lds",
+    "nlopt:gn_crs2_lm",
+    "nlopt:gn_isres",
+    "nlopt:gn_direct_l",
+    "nlopt:gn_esch",
+    "nlopt:ld_lbfgs",
+    "nlopt:ld_slsqp",
+    "nlopt:ln_bobyqa",
+    "nlopt:ln_neldermead",
     "nlopt:ln_sbplx",
 } | ({"nlopt:gn_ags"} if hasattr(nlopt, "GN_AGS") else set())
 GRADIENT_BASED = ["scipy:lbfgsb", "scipy:slsqp", "scipy:trust_constr", "nlopt:ld_lbfgs", "nlopt:ld_slsqp"]
@@ -255,8 +271,9 @@ def test_nlopt_objective_stops_asking_the_evaluator_once_a_stop_is_pending():
     assert all(math.isfinite(v) for v in values) and np.all(grad == 0.0)
 
 
-@pytest.mark.parametrize("name", ["scipy:de", "scipy:lbfgsb", "scipy:direct", "nlopt:gn_crs2_lm", "nlopt:ln_bobyqa",
-                                  "nlopt:ld_lbfgs"])
+@pytest.mark.parametrize(
+    "name", ["scipy:de", "scipy:lbfgsb", "scipy:direct", "nlopt:gn_crs2_lm", "nlopt:ln_bobyqa", "nlopt:ld_lbfgs"]
+)
 def test_errors_in_the_objective_get_out_of_the_peer(name):
     calls = []
 
@@ -306,8 +323,9 @@ def test_the_peers_own_stops_map_onto_optframe_reasons(spec, reason):
 
 def test_run_max_iter_caps_the_peers_iterations():
     result = run("scipy:de", counted("hedar:branin"), budget=5000)
-    capped = optframe.make_algorithm("scipy:de").run(counted("hedar:branin"), seed=0,
-                                                      stopping=Stopping(max_evals=5000, max_iter=3))
+    capped = optframe.make_algorithm("scipy:de").run(
+        counted("hedar:branin"), seed=0, stopping=Stopping(max_evals=5000, max_iter=3)
+    )
     assert capped.stop_reason == "max_iter" and capped.nfev < result.nfev
 
 
@@ -335,8 +353,15 @@ def test_de_starts_from_the_handed_over_points():
 
 
 # ----------------------------------------------------------------------------- parameters
-@pytest.mark.parametrize("spec", ["scipy:de(updating='immediate')", "scipy:de(mutation_low=1.5)",
-                                  "nlopt:g_mlsl_lds(local='ln_praxis')", "scipy:lbfgsb(fd='cs')"])
+@pytest.mark.parametrize(
+    "spec",
+    [
+        "scipy:de(updating='immediate')",
+        "scipy:de(mutation_low=1.5)",
+        "nlopt:g_mlsl_lds(local='ln_praxis')",
+        "scipy:lbfgsb(fd='cs')",
+    ],
+)
 def test_bad_parameters_fail_at_construction(spec):
     with pytest.raises(ParameterError):
         optframe.make_algorithm(spec)

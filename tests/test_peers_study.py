@@ -18,12 +18,32 @@ if not hasattr(nlopt, "GN_AGS"):  # the study lists nlopt:gn_ags, which needs NL
 
 STUDY = Path(__file__).resolve().parents[1] / "studies" / "peers_hedar.toml"
 
-PAPER = ["booth", "beale", "hump", "matyas", "sum_squares-5", "zakharov-2", "levy-2", "trid-6",
-         "michalewicz-2", "michalewicz-5"]
+PAPER = [
+    "booth",
+    "beale",
+    "hump",
+    "matyas",
+    "sum_squares-5",
+    "zakharov-2",
+    "levy-2",
+    "trid-6",
+    "michalewicz-2",
+    "michalewicz-5",
+]
 OURS = ["em-mdfp", "em>bfgs", "em>dfp", "em>scipy:lbfgsb", "random_search"]
-PEERS = ["scipy:de", "scipy:dual_annealing", "scipy:shgo", "scipy:direct", "scipy:basinhopping",
-         "nlopt:g_mlsl_lds", "nlopt:gn_crs2_lm", "nlopt:gn_isres", "nlopt:gn_direct_l", "nlopt:gn_esch",
-         "nlopt:gn_ags"]
+PEERS = [
+    "scipy:de",
+    "scipy:dual_annealing",
+    "scipy:shgo",
+    "scipy:direct",
+    "scipy:basinhopping",
+    "nlopt:g_mlsl_lds",
+    "nlopt:gn_crs2_lm",
+    "nlopt:gn_isres",
+    "nlopt:gn_direct_l",
+    "nlopt:gn_esch",
+    "nlopt:gn_ags",
+]
 
 
 @pytest.fixture(scope="module")
@@ -53,8 +73,15 @@ def test_a_tiny_slice_runs_and_the_judge_decides_success(study, tmp_path):
     Hump and call it a success), one repetition, 600 evaluations."""
     algos = [a for a in study.algorithms if a.label in ("em-mdfp", "scipy:shgo")]
     (hump,) = [p for p in study.problems if p.label == "hump"]
-    lines = ['name = "peers_hedar_slice"', f"seed = {study.seed}", "repetitions = 1",
-             f"targets = {list(study.targets)}", "[stopping]", "target_gap = 1e-8", "max_evals = 600"]
+    lines = [
+        'name = "peers_hedar_slice"',
+        f"seed = {study.seed}",
+        "repetitions = 1",
+        f"targets = {list(study.targets)}",
+        "[stopping]",
+        "target_gap = 1e-8",
+        "max_evals = 600",
+    ]
     for kind, entries in (("algorithms", algos), ("problems", [hump])):
         for e in entries:
             lines += [f"[[{kind}]]", f"label = {json.dumps(e.label)}", f"spec = {json.dumps(e.spec)}"]
@@ -88,10 +115,20 @@ def test_an_ecdf_of_many_algorithms_has_its_legend_beside_the_axes(tmp_path):
     from optframe.studies.plots import plot_ecdf
 
     algos = [f"a{i}" for i in range(12)]
-    runs = pd.DataFrame({"study": "s", "algorithm": algos, "problem": "p", "repetition": 0,
-                         "f_star": 0.0, "n": 2, "nfev": 100})
-    traces = pd.DataFrame({"study": "s", "algorithm": algos, "problem": "p", "repetition": 0,
-                           "i": 0, "nfev": range(1, 13), "best_f": 1e-9})
+    runs = pd.DataFrame(
+        {"study": "s", "algorithm": algos, "problem": "p", "repetition": 0, "f_star": 0.0, "n": 2, "nfev": 100}
+    )
+    traces = pd.DataFrame(
+        {
+            "study": "s",
+            "algorithm": algos,
+            "problem": "p",
+            "repetition": 0,
+            "i": 0,
+            "nfev": range(1, 13),
+            "best_f": 1e-9,
+        }
+    )
     few, many = tmp_path / "few.png", tmp_path / "many.png"
     assert plot_ecdf(runs.head(3), traces.head(3), (1e-3,), few) and plot_ecdf(runs, traces, (1e-3,), many)
     width = {p: int.from_bytes(p.read_bytes()[16:20], "big") for p in (few, many)}  # the PNG header's width

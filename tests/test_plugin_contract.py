@@ -33,7 +33,8 @@ class Swarm(Algorithm[SwarmParams]):
     def run(self, evaluator, start, rng, stopping):
         lo, hi = self.params.span
         X = evaluator.lower + (lo + (hi - lo) * rng.random((self.params.m, evaluator.n))) * (
-            evaluator.upper - evaluator.lower)
+            evaluator.upper - evaluator.lower
+        )
         evaluator.batch(X)
         evaluator.iteration()
         return Outcome("swarm_collapsed", f"weights {self.params.weights}")
@@ -164,8 +165,12 @@ def test_update_rules_are_objects_and_steps_are_values():
 
 
 def test_python_dash_m_optframe():
-    out = subprocess.run([sys.executable, "-m", "optframe", "solve", "hedar:branin", "--seed", "1",
-                          "--max-evals", "200", "--json"], capture_output=True, text=True, check=True).stdout
+    out = subprocess.run(
+        [sys.executable, "-m", "optframe", "solve", "hedar:branin", "--seed", "1", "--max-evals", "200", "--json"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
     assert '"nfev": 200' in out
     assert subprocess.run([sys.executable, "-m", "optframe"], capture_output=True).returncode == 2  # help
 
@@ -181,6 +186,7 @@ def test_a_plugin_written_the_old_way_still_works():
         max_iter: int | None = param(None, "cap", low=1)
 
     with pytest.warns(DeprecationWarning, match="'Params' is deprecated"):
+
         class OldLocal(Algorithm):
             name = "test-old-local"
             Params = OldParams
@@ -198,8 +204,10 @@ def test_a_plugin_written_the_old_way_still_works():
     messages = " ".join(str(w.message) for w in record)
     assert "require_cap is deprecated" in messages and "start_point is deprecated" in messages
     np.testing.assert_array_equal(res.x, [1.0, 1.0])
-    with pytest.warns(DeprecationWarning, match="require_cap is deprecated"), \
-            pytest.raises(ParameterError, match="never stops"):
+    with (
+        pytest.warns(DeprecationWarning, match="require_cap is deprecated"),
+        pytest.raises(ParameterError, match="never stops"),
+    ):
         optframe.minimize(problem, method=OldLocal(), max_evals=None)
 
 
@@ -212,6 +220,9 @@ def test_no_built_in_plugin_uses_the_deprecated_params_spelling():
     for name in algorithms.names():
         obj = algorithms.get(name)
         if isinstance(obj, type):
-            legacy |= {f"{k.__module__}.{k.__qualname__}" for k in obj.__mro__
-                       if "Params" in vars(k) and k.__module__.startswith("optframe.")}
+            legacy |= {
+                f"{k.__module__}.{k.__qualname__}"
+                for k in obj.__mro__
+                if "Params" in vars(k) and k.__module__.startswith("optframe.")
+            }
     assert not legacy, f"built-in algorithms with `Params = ...` in the class body: {sorted(legacy)}"

@@ -24,9 +24,15 @@ from support import SHIFT, make_sphere
 
 #: Table 2 of the paper: EM's printed x(1) (4 decimals), MDFP's lambda and its number of steps.
 TABLE2 = [
-    ((1.3843, 2.5867), 0.1, 130), ((1.2745, 2.8634), 0.2, 70), ((1.2524, 2.7525), 0.3, 42),
-    ((1.0923, 2.9118), 0.4, 28), ((1.1791, 2.8806), 0.5, 24), ((1.1484, 2.7962), 0.6, 18),
-    ((0.9709, 3.1807), 0.7, 15), ((0.6474, 3.4850), 0.8, 12), ((1.4567, 2.6599), 0.9, 9),
+    ((1.3843, 2.5867), 0.1, 130),
+    ((1.2745, 2.8634), 0.2, 70),
+    ((1.2524, 2.7525), 0.3, 42),
+    ((1.0923, 2.9118), 0.4, 28),
+    ((1.1791, 2.8806), 0.5, 24),
+    ((1.1484, 2.7962), 0.6, 18),
+    ((0.9709, 3.1807), 0.7, 15),
+    ((0.6474, 3.4850), 0.8, 12),
+    ((1.4567, 2.6599), 0.9, 9),
     ((1.1880, 2.9396), 1.0, 5),
 ]
 #: Table 2's EM column f(x(1)), 4 decimals.
@@ -41,8 +47,11 @@ def quadratic(A, b, lo=-10.0, hi=10.0):
     """``f = 1/2 x^T A x - b^T x`` with its gradient, on a box."""
     A, b = np.asarray(A, float), np.asarray(b, float)
     return optframe.FunctionProblem(
-        lambda X: 0.5 * np.einsum("ki,ij,kj->k", X, A, X) - X @ b, [(lo, hi)] * len(b),
-        jac=lambda X: X @ A - b, vectorized=True, name="quadratic",
+        lambda X: 0.5 * np.einsum("ki,ij,kj->k", X, A, X) - X @ b,
+        [(lo, hi)] * len(b),
+        jac=lambda X: X @ A - b,
+        vectorized=True,
+        name="quadratic",
         f_star=float(-0.5 * b @ np.linalg.solve(A, b)),
     )
 
@@ -122,8 +131,9 @@ def test_figs_8_11_mdfp_does_not_converge_for_steps_above_2(lam, faithful):
 
 
 def test_larger_steps_converge_faster_as_in_figs_8_11():
-    steps = [optframe.make_algorithm(f"mdfp(step={lam})").run(booth(), x0=(1.2, 2.9)).nit
-             for lam in (0.01, 0.1, 0.5, 1.0)]
+    steps = [
+        optframe.make_algorithm(f"mdfp(step={lam})").run(booth(), x0=(1.2, 2.9)).nit for lam in (0.01, 0.1, 0.5, 1.0)
+    ]
     assert steps == sorted(steps, reverse=True)
 
 
@@ -157,8 +167,9 @@ def test_projection_keeps_mdfp_inside_and_faithful_mode_stops_at_the_box():
     assert result.success
     assert np.all(rec.all_points >= -1) and np.all(rec.all_points <= 1)
     # the target (sphere shifted outside the box) forces a bound: projection or a clear stop
-    shifted = optframe.FunctionProblem(lambda X: ((X - 2.0) ** 2).sum(1), [(-1, 1)] * 2, jac=lambda X: 2 * (X - 2.0),
-                                       vectorized=True, f_star=2.0)
+    shifted = optframe.FunctionProblem(
+        lambda X: ((X - 2.0) ** 2).sum(1), [(-1, 1)] * 2, jac=lambda X: 2 * (X - 2.0), vectorized=True, f_star=2.0
+    )
     r = optframe.make_algorithm("mdfp(step=0.5)").run(shifted, x0=(0.0, 0.0))
     assert r.stop_reason == "stalled" and "projected step is zero" in r.message and r.success
     r = optframe.make_algorithm("mdfp(step=0.9, faithful=True)").run(shifted, x0=(0.0, 0.0))
@@ -166,8 +177,9 @@ def test_projection_keeps_mdfp_inside_and_faithful_mode_stops_at_the_box():
 
 
 def test_non_finite_direction_stops_with_a_clear_reason():
-    linear = optframe.FunctionProblem(lambda X: X.sum(1), [(-1e6, 1e6)] * 2, jac=lambda X: np.ones_like(X),
-                                      vectorized=True)
+    linear = optframe.FunctionProblem(
+        lambda X: X.sum(1), [(-1e6, 1e6)] * 2, jac=lambda X: np.ones_like(X), vectorized=True
+    )
     r = optframe.make_algorithm("mdfp(step=0.5, faithful=True)").run(linear, x0=(0.0, 0.0))
     assert r.stop_reason == "nonfinite" and "not finite" in r.message  # p^T q = 0 in Step 13
     r = optframe.make_algorithm("mdfp(step=0.5, max_iter=100)").run(linear, x0=(0.0, 0.0))
@@ -186,8 +198,9 @@ def test_iteration_cap_and_gtol_override():
 def test_no_cap_needs_a_budget():
     with pytest.raises(optframe.ParameterError):
         optframe.make_algorithm("mdfp(max_iter=None)").run(booth(), x0=(0.0, 0.0))
-    r = optframe.make_algorithm("mdfp(max_iter=None, step=0.5)").run(booth(), x0=(0.0, 0.0),
-                                                                      stopping=Stopping(max_evals=10))
+    r = optframe.make_algorithm("mdfp(max_iter=None, step=0.5)").run(
+        booth(), x0=(0.0, 0.0), stopping=Stopping(max_evals=10)
+    )
     assert r.stop_reason == "budget" and r.nfev == 10
 
 
@@ -217,8 +230,13 @@ def test_bfgs_is_exact_on_a_quadratic_in_about_n_steps():
 @pytest.mark.parametrize("method", ["bfgs", "dfp"])
 def test_bound_constrained_minimum_is_found_on_the_bound(method):
     problem, rec = make_sphere()
-    far = optframe.FunctionProblem(lambda X: ((X - [2.0, -0.5, 3.0]) ** 2).sum(1), [(-1, 1)] * 3,
-                                   jac=lambda X: 2 * (X - [2.0, -0.5, 3.0]), vectorized=True, f_star=5.0)
+    far = optframe.FunctionProblem(
+        lambda X: ((X - [2.0, -0.5, 3.0]) ** 2).sum(1),
+        [(-1, 1)] * 3,
+        jac=lambda X: 2 * (X - [2.0, -0.5, 3.0]),
+        vectorized=True,
+        f_star=5.0,
+    )
     r = optframe.make_algorithm(method).run(far, x0=(0.0, 0.0, 0.0))
     assert r.stop_reason == "gtol", r.message
     np.testing.assert_allclose(r.x, [1.0, -0.5, 1.0], atol=1e-7)
@@ -257,8 +275,9 @@ def test_local_methods_start_at_the_box_centre_or_the_best_start_point():
 
 @pytest.mark.parametrize("method", ["bfgs", "dfp", "mdfp(step=0.5)"])
 def test_unbounded_problems_are_fine_for_local_methods(method):
-    problem = optframe.FunctionProblem(lambda X: ((X - 3.0) ** 2).sum(1), [(None, None)] * 2,
-                                       jac=lambda X: 2 * (X - 3.0), vectorized=True, f_star=0.0)
+    problem = optframe.FunctionProblem(
+        lambda X: ((X - 3.0) ** 2).sum(1), [(None, None)] * 2, jac=lambda X: 2 * (X - 3.0), vectorized=True, f_star=0.0
+    )
     assert optframe.make_algorithm(method).run(problem).success
 
 

@@ -58,8 +58,12 @@ def layout_names(block: str) -> set[str]:
 
 def package_modules() -> set[str]:
     """Every module of the installed packages (package markers ``__init__.py`` excepted)."""
-    return {p.relative_to(ROOT).as_posix() for d in PACKAGES for p in (ROOT / d).rglob("*.py")
-            if p.name != "__init__.py" and "__pycache__" not in p.parts}
+    return {
+        p.relative_to(ROOT).as_posix()
+        for d in PACKAGES
+        for p in (ROOT / d).rglob("*.py")
+        if p.name != "__init__.py" and "__pycache__" not in p.parts
+    }
 
 
 def test_every_file_the_readme_map_names_exists():

@@ -97,12 +97,16 @@ def test_builtins_register_through_entry_points():
 
 
 def test_a_third_party_package_is_found_by_name(plugin_path):
-    _fake_distribution(plugin_path, "myplug", """
+    _fake_distribution(
+        plugin_path,
+        "myplug",
+        """
         [optframe.algorithms]
         corner = myplug:Corner
         [optframe.problems]
         mine = myplug:FAMILY
-    """)
+    """,
+    )
     algorithms.reload()
     problems.reload()
     assert "corner" in algorithms.names() and "mine:plane" in problems.names()
@@ -112,10 +116,14 @@ def test_a_third_party_package_is_found_by_name(plugin_path):
 
 
 def test_duplicate_names_are_refused_and_the_others_still_work(plugin_path):
-    _fake_distribution(plugin_path, "clash", """
+    _fake_distribution(
+        plugin_path,
+        "clash",
+        """
         [optframe.algorithms]
         random_search = clash:Corner
-    """)
+    """,
+    )
     algorithms.reload()
     with pytest.raises(RegistryError, match="duplicate algorithm name 'random_search'.*clash"):
         algorithms.get("random_search")
@@ -124,11 +132,15 @@ def test_duplicate_names_are_refused_and_the_others_still_work(plugin_path):
 
 
 def test_a_broken_plugin_names_itself_and_disables_nothing_else(plugin_path):
-    _fake_distribution(plugin_path, "broken", """
+    _fake_distribution(
+        plugin_path,
+        "broken",
+        """
         [optframe.algorithms]
         nothing = broken:DoesNotExist
         crash = broken_missing_module:Thing
-    """)
+    """,
+    )
     algorithms.reload()
     res = optframe.minimize("hedar:branin", method="em>bfgs", seed=0, max_evals=100)
     assert res.method == "em>bfgs" and res.nfev == 100
@@ -143,10 +155,14 @@ def test_a_broken_plugin_names_itself_and_disables_nothing_else(plugin_path):
 def test_optframe_list_shows_broken_plugins_with_their_error(plugin_path, capsys):
     from optframe.cli import main
 
-    _fake_distribution(plugin_path, "broken", """
+    _fake_distribution(
+        plugin_path,
+        "broken",
+        """
         [optframe.algorithms]
         nothing = broken:DoesNotExist
-    """)
+    """,
+    )
     algorithms.reload()
     assert main(["list", "algorithms"]) == 0
     out = capsys.readouterr().out
@@ -160,8 +176,10 @@ def test_entry_points_load_on_demand(plugin_path):
     import subprocess
     import sys
 
-    code = ("import sys, optframe; optframe.minimize('hedar:branin', method='em>bfgs', seed=0, max_evals=50); "
-            "print(sorted(m for m in sys.modules if m.startswith('optframe.algorithms.')))")
+    code = (
+        "import sys, optframe; optframe.minimize('hedar:branin', method='em>bfgs', seed=0, max_evals=50); "
+        "print(sorted(m for m in sys.modules if m.startswith('optframe.algorithms.')))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     loaded = eval(out)
     assert "optframe.algorithms.em" in loaded and "optframe.algorithms.bfgs" in loaded
@@ -170,11 +188,15 @@ def test_entry_points_load_on_demand(plugin_path):
 
 
 def test_the_registered_name_wins_over_the_class_name(plugin_path):
-    _fake_distribution(plugin_path, "named", """
+    _fake_distribution(
+        plugin_path,
+        "named",
+        """
         [optframe.algorithms]
         pso2 = named:Swarm
         anon = named:Unnamed
-    """)
+    """,
+    )
     algorithms.reload()
     for name in ("pso2", "anon"):
         res = optframe.minimize("hedar:branin", method=f"{name}(corner=0.5)>bfgs", seed=0, max_evals=50)
@@ -199,6 +221,7 @@ def test_the_deprecated_params_spelling_still_works():
 
     OldParams = dataclasses.dataclass(frozen=True)(OldParams)
     with pytest.warns(DeprecationWarning, match="'Params' is deprecated"):
+
         class Old(optframe.Algorithm):
             name = "old"
             Params = OldParams
@@ -206,6 +229,7 @@ def test_the_deprecated_params_spelling_still_works():
             def run(self, evaluator, start, rng, stopping):
                 evaluator(evaluator.lower)
                 return optframe.Outcome("converged", str(self.params.k))
+
     assert Old.params_type is OldParams and Old(k=3).params.k == 3
     with pytest.warns(DeprecationWarning, match="use params_type"):
         assert Old.Params is OldParams
@@ -214,11 +238,15 @@ def test_the_deprecated_params_spelling_still_works():
 
 
 def test_make_problem_binds_first_and_lets_the_factory_errors_through(plugin_path):
-    _fake_distribution(plugin_path, "factories", """
+    _fake_distribution(
+        plugin_path,
+        "factories",
+        """
         [optframe.problems]
         test-plane = factories:plane_factory
         test-buggy = factories:buggy_factory
-    """)
+    """,
+    )
     problems.reload()
     assert optframe.make_problem("test-plane(n=3)").n == 3
     with pytest.raises(UnknownNameError, match="unknown parameter 'm'.*Valid parameters: n"):
@@ -252,10 +280,14 @@ def test_runtime_registration_refuses_duplicates_and_non_plugins():
 
 
 def test_an_entry_point_that_is_not_a_plugin_is_broken(plugin_path):
-    _fake_distribution(plugin_path, "wrong", """
+    _fake_distribution(
+        plugin_path,
+        "wrong",
+        """
         [optframe.algorithms]
         notalgo = wrong:plane_factory
-    """)
+    """,
+    )
     algorithms.reload()
     with pytest.raises(RegistryError, match="algorithm plugin 'notalgo' from wrong .* is not an Algorithm subclass"):
         algorithms.get("notalgo")
@@ -284,7 +316,8 @@ def test_spec_parser():
         StageSpec("mdfp", {"step": 0.5, "gtol": 1e-6, "mode": "fast", "name": "a>b"}),
     ]
     assert parse_chain("scipy:de(bounds=(1, -2.5), flag=True, none=None)") == [
-        StageSpec("scipy:de", {"bounds": (1, -2.5), "flag": True, "none": None})]
+        StageSpec("scipy:de", {"bounds": (1, -2.5), "flag": True, "none": None})
+    ]
     assert parse_chain("em-mdfp") == [StageSpec("em-mdfp")]
 
 

@@ -30,8 +30,10 @@ psutil = pytest.importorskip("psutil")  # comes with dask[distributed] (the [all
 #: The long fault tests (ten Dask attempts, about 3 minutes; killing a Dask runner) run only when
 #: asked: ``OPTFRAME_SLOW_TESTS=1 python -m pytest tests/test_reliability_faults.py``. CI runs
 #: one Dask attempt (test_dask_records_exactly_the_runs_that_kill_their_worker).
-slow = [pytest.mark.slow, pytest.mark.skipif(not os.environ.get("OPTFRAME_SLOW_TESTS"),
-                                              reason="slow: set OPTFRAME_SLOW_TESTS=1 to run it")]
+slow = [
+    pytest.mark.slow,
+    pytest.mark.skipif(not os.environ.get("OPTFRAME_SLOW_TESTS"), reason="slow: set OPTFRAME_SLOW_TESTS=1 to run it"),
+]
 
 
 @pytest.fixture(autouse=True)
@@ -40,17 +42,17 @@ def _no_test_plugins_left():
     sp.unregister()
 
 
-SLOW = '''
+SLOW = """
 [[problems]]
 label = "slow"
 spec = "studytest:slow(n=2, delay=0.005)"
-'''
-ONE_ALGORITHM = '''
+"""
+ONE_ALGORITHM = """
 [[algorithms]]
 label = "rs"
 spec = "random_search(batch=10)"
-'''
-CRASHING = '''
+"""
+CRASHING = """
 [[algorithms]]
 label = "rs"
 spec = "random_search(batch=20)"
@@ -63,10 +65,10 @@ spec = "random_search(batch=5)"
 label = "crash"
 spec = "studytest_crash"
 problems = ["sphere2"]
-'''
+"""
 
 
-FAILING = '''
+FAILING = """
 [[algorithms]]
 label = "rs"
 spec = "random_search(batch=20)"
@@ -74,7 +76,7 @@ spec = "random_search(batch=20)"
 [[algorithms]]
 label = "buggy"
 spec = "studytest_fail(after=7)"
-'''
+"""
 
 
 def _write(tmp_path: Path, text: str, name: str = "study.toml") -> Path:
@@ -105,8 +107,12 @@ def _main(capsys, *args: str) -> tuple[int, str, str]:
 
 def _start(path: Path, store: Path, *extra: str, log: Path) -> subprocess.Popen:
     # stderr to a file, not a pipe: a leaked worker holding the pipe must not hang the test
-    return subprocess.Popen(_cmd("run", str(path), "--store", str(store), "--no-progress", *extra),
-                            stdout=subprocess.DEVNULL, stderr=log.open("w"), start_new_session=True)
+    return subprocess.Popen(
+        _cmd("run", str(path), "--store", str(store), "--no-progress", *extra),
+        stdout=subprocess.DEVNULL,
+        stderr=log.open("w"),
+        start_new_session=True,
+    )
 
 
 def _count(store: Path) -> int:
@@ -197,8 +203,23 @@ def _crash_study(tmp_path: Path, repetitions: int) -> Path:
 def _dask_attempt(path: Path, store: Path, timeout: float) -> tuple[float, subprocess.CompletedProcess]:
     t0 = time.perf_counter()
     try:
-        done = subprocess.run(_cmd("run", str(path), "--store", str(store), "--executor", "dask", "--workers", "2",
-                                   "--no-progress", "--no-tables"), capture_output=True, text=True, timeout=timeout)
+        done = subprocess.run(
+            _cmd(
+                "run",
+                str(path),
+                "--store",
+                str(store),
+                "--executor",
+                "dask",
+                "--workers",
+                "2",
+                "--no-progress",
+                "--no-tables",
+            ),
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+        )
     except subprocess.TimeoutExpired:
         pytest.fail(f"the Dask run hung (no end after {timeout:.0f} s)")
     return time.perf_counter() - t0, done
@@ -225,12 +246,31 @@ def _dask_matches_the_process_executor(tmp_path: Path, repetitions: int, attempt
         assert sp.snapshot(store) == sp.snapshot(reference)  # the same records as the process executor
         assert done.returncode == 3, done.stderr  # runs failed: the documented exit code
     if attempts > 1:  # every attempt within 3x the time of a Dask run of the same study without crashes
-        calm = _write(tmp_path, sp.study_text("calm", repetitions=repetitions, algorithms=CRASHING.split(
-            "[[algorithms]]\nlabel = \"crash\"")[0]), "calm.toml")
+        calm = _write(
+            tmp_path,
+            sp.study_text(
+                "calm", repetitions=repetitions, algorithms=CRASHING.split('[[algorithms]]\nlabel = "crash"')[0]
+            ),
+            "calm.toml",
+        )
         t0 = time.perf_counter()
-        subprocess.run(_cmd("run", str(calm), "--store", str(tmp_path / "calm.sqlite"), "--executor", "dask",
-                            "--workers", "2", "--no-progress", "--no-tables"), check=True, capture_output=True,
-                       timeout=240)
+        subprocess.run(
+            _cmd(
+                "run",
+                str(calm),
+                "--store",
+                str(tmp_path / "calm.sqlite"),
+                "--executor",
+                "dask",
+                "--workers",
+                "2",
+                "--no-progress",
+                "--no-tables",
+            ),
+            check=True,
+            capture_output=True,
+            timeout=240,
+        )
         normal = time.perf_counter() - t0
         print(f"Dask attempts with crashing runs: {', '.join(f'{t:.1f}' for t in times)} s; without: {normal:.1f} s")
         assert max(times) <= 3 * normal, (times, normal)
@@ -258,8 +298,9 @@ def test_a_second_runner_on_the_same_store_is_refused_naming_the_holder(tmp_path
     try:
         _wait_for(lambda: _count(store) >= 1, what="the first runner's first run")
         kids = psutil.Process(first.pid).children(recursive=True)
-        second = subprocess.run(_cmd("run", str(path), "--store", str(store), "--no-progress"),
-                                capture_output=True, text=True, timeout=60)
+        second = subprocess.run(
+            _cmd("run", str(path), "--store", str(store), "--no-progress"), capture_output=True, text=True, timeout=60
+        )
         assert second.returncode == 2
         assert f"is in use by another `study run` (PID {first.pid} on " in second.stderr
         assert second.stderr.count("\n") == 1 and "Traceback" not in second.stderr
@@ -295,8 +336,9 @@ def small_disk(tmp_path):
     where.mkdir()
     if os.geteuid() != 0 or shutil.which("mount") is None:
         pytest.skip("a size-capped filesystem needs root (mount -t tmpfs)")
-    made = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(where)], capture_output=True,
-                          text=True)
+    made = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(where)], capture_output=True, text=True
+    )
     if made.returncode != 0:
         pytest.skip(f"cannot mount a tmpfs here: {made.stderr.strip()}")
     try:
@@ -309,8 +351,12 @@ def test_a_full_disk_ends_the_run_with_one_line_and_resume_gives_the_same_store(
     text = sp.study_text("full", repetitions=400, algorithms=ONE_ALGORITHM, stopping="max_evals = 60")
     path = _write(tmp_path, text)
     store = small_disk / "full.sqlite"
-    proc = subprocess.run(_cmd("run", str(path), "--store", str(store), "--executor", "serial", "--no-progress",
-                               "--no-tables"), capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        _cmd("run", str(path), "--store", str(store), "--executor", "serial", "--no-progress", "--no-tables"),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
@@ -360,10 +406,15 @@ def test_plots_into_an_existing_file_is_a_clear_error(tmp_path, capsys):
 def test_study_run_exits_3_when_runs_failed_and_says_how_many(tmp_path):
     path = _write(tmp_path, sp.study_text("failing", algorithms=FAILING))
     store = tmp_path / "f.sqlite"
-    proc = subprocess.run(_cmd("run", str(path), "--store", str(store), "--executor", "serial", "--no-progress",
-                               "--no-tables"), capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        _cmd("run", str(path), "--store", str(store), "--executor", "serial", "--no-progress", "--no-tables"),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 3, proc.stderr
     assert "optframe: 4 of 8 runs failed (4 in this session)" in proc.stderr
+
 
 def test_study_run_exit_code_on_resume_and_on_success(tmp_path, capsys):
     path = _write(tmp_path, sp.study_text("failing", repetitions=1, algorithms=FAILING))
@@ -374,8 +425,9 @@ def test_study_run_exit_code_on_resume_and_on_success(tmp_path, capsys):
     code, _, err = _main(capsys, "run", str(path), "--store", store, "--no-tables")
     assert code == 3 and "2 of 4 runs failed (0 in this session)" in err
     ok = _write(tmp_path, sp.study_text("fine", repetitions=1), "fine.toml")
-    code, _, err = _main(capsys, "run", str(ok), "--store", str(tmp_path / "ok.sqlite"), "--executor", "serial",
-                         "--no-tables")
+    code, _, err = _main(
+        capsys, "run", str(ok), "--store", str(tmp_path / "ok.sqlite"), "--executor", "serial", "--no-tables"
+    )
     assert code == 0 and "runs failed" not in err
 
 
@@ -391,12 +443,12 @@ def test_absurd_repetitions_are_refused_by_check_and_run(tmp_path, capsys):
 
 
 def test_too_many_runs_in_total_are_refused(tmp_path):
-    grid = '''
+    grid = """
 [[algorithms]]
 label = "rs b={b}"
 spec = "random_search(batch={b})"
 grid = { b = [BATCHES] }
-'''.replace("BATCHES", ", ".join(str(b) for b in range(1, 201)))
+""".replace("BATCHES", ", ".join(str(b) for b in range(1, 201)))
     path = _write(tmp_path, sp.study_text("wide", repetitions=100_000, algorithms=grid))
     with pytest.raises(StudyError, match=r"400 pairs x 100000 repetitions = 40000000 runs is more than 10000000"):
         load_study(path)

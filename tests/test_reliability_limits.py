@@ -76,8 +76,9 @@ def test_a_swallowed_time_limit_is_reported_as_time(swallower):
         time.sleep(0.002)
         return float(np.sum(x**2))
 
-    res = optframe.minimize(slow, [(-1, 1)] * 2, method="test_swallower(iterations=1000)", seed=1, max_evals=None,
-                            max_time=0.05)
+    res = optframe.minimize(
+        slow, [(-1, 1)] * 2, method="test_swallower(iterations=1000)", seed=1, max_evals=None, max_time=0.05
+    )
     assert res.stop_reason == "time"
     assert res.time < 0.05 + 0.2
 
@@ -129,7 +130,7 @@ def test_max_time_overshoots_by_at_most_one_evaluation(method):
     delay, limit = 0.05, 0.2
     # The first use of a plugin imports it (EM loads its compiled kernels, ~0.3 s): done before
     # t0, so that run alone (this test on its own) is timed as in the whole suite.
-    optframe.minimize(lambda x: float(np.sum(x ** 2)), [(-1, 1)] * 3, method=method, seed=0, max_evals=60)
+    optframe.minimize(lambda x: float(np.sum(x**2)), [(-1, 1)] * 3, method=method, seed=0, max_evals=60)
     f, calls = _sleepy(delay)
     t0 = time.perf_counter()
     res = optframe.minimize(f, [(-1, 1)] * 3, method=method, seed=0, max_evals=None, max_time=limit)
@@ -177,8 +178,9 @@ def test_f_star_or_a_target_gives_a_real_judge():
 
     judged = optframe.minimize(sphere, [(-1, 1)] * 2, method="bfgs", x0=[0.0, 0.0], f_star=0.0, seed=0)
     assert judged.success is True
-    missed = optframe.minimize(lambda x: sphere(x) + 1.0, [(-1, 1)] * 2, method="bfgs", x0=[0.0, 0.0],
-                               f_star=0.0, seed=0)
+    missed = optframe.minimize(
+        lambda x: sphere(x) + 1.0, [(-1, 1)] * 2, method="bfgs", x0=[0.0, 0.0], f_star=0.0, seed=0
+    )
     assert missed.success is False and missed.fun == pytest.approx(1.0)
     target = optframe.minimize(sphere, [(-1, 1)] * 2, method="random_search", seed=0, max_evals=200, target=0.05)
     assert target.success is True and target.stop_reason == "target"
@@ -202,10 +204,16 @@ def test_bounds_given_with_a_registry_problem_are_refused_not_ignored():
 
 
 # ---------------------------------------------------------------------- item 4: ranges
-@pytest.mark.parametrize("spec, name", [
-    ("mdfp(step=1e999)", "step"), ("mdfp(gtol=1e999)", "gtol"), ("em(delta=1e999)", "delta"),
-    ("lm(mu0=1e999)", "mu0"), ("mdfp(step=-1e999)", "step"),
-])
+@pytest.mark.parametrize(
+    "spec, name",
+    [
+        ("mdfp(step=1e999)", "step"),
+        ("mdfp(gtol=1e999)", "gtol"),
+        ("em(delta=1e999)", "delta"),
+        ("lm(mu0=1e999)", "mu0"),
+        ("mdfp(step=-1e999)", "step"),
+    ],
+)
 def test_non_finite_parameters_are_refused_naming_the_value(spec, name):
     with pytest.raises(ParameterError, match=rf"{name} = -?inf is (not a finite number|outside)"):
         optframe.make_algorithm(spec)
@@ -223,26 +231,38 @@ def test_scipy_keywords_work_as_a_scipy_user_expects():
     def shifted(x, a, b):
         return float(np.sum((x - a) ** 2) + b)
 
-    res = optframe.minimize(shifted, [(-1, 1)] * 2, method="bfgs", x0=[0, 0], args=(0.25, 1.0), tol=1e-10,
-                            options={"maxiter": 50, "disp": False})
+    res = optframe.minimize(
+        shifted,
+        [(-1, 1)] * 2,
+        method="bfgs",
+        x0=[0, 0],
+        args=(0.25, 1.0),
+        tol=1e-10,
+        options={"maxiter": 50, "disp": False},
+    )
     np.testing.assert_allclose(res.x, [0.25, 0.25], atol=1e-6)
     assert res.fun == pytest.approx(1.0)
-    capped = optframe.minimize(shifted, [(-1, 1)] * 2, method="random_search", args=(0.25, 1.0), seed=0,
-                               options={"maxfev": 37})
+    capped = optframe.minimize(
+        shifted, [(-1, 1)] * 2, method="random_search", args=(0.25, 1.0), seed=0, options={"maxfev": 37}
+    )
     assert capped.nfev == 37 and capped.stop_reason == "budget"
-    one_arg = optframe.minimize(lambda x, a: float(np.sum((x - a) ** 2)), [(-1, 1)] * 2, method="bfgs", x0=[0, 0],
-                                args=0.5)
+    one_arg = optframe.minimize(
+        lambda x, a: float(np.sum((x - a) ** 2)), [(-1, 1)] * 2, method="bfgs", x0=[0, 0], args=0.5
+    )
     np.testing.assert_allclose(one_arg.x, [0.5, 0.5], atol=1e-6)
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    ({"disp": True}, r"disp=True: optframe prints nothing during a run"),
-    ({"options": {"maxiter": 5, "xatol": 1e-3}}, r"options\['xatol'\] has no optframe meaning"),
-    ({"options": 5}, r"options must be a dict like scipy's"),
-    ({"constraints": ()}, r"constraints= is not supported: optframe minimises over a box"),
-    ({"hess": None}, r"hess= is not supported"),
-    ({"tol": 1e-6, "gtol": 1e-6}, r"give tol \(scipy's name\) or gtol, not both"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"disp": True}, r"disp=True: optframe prints nothing during a run"),
+        ({"options": {"maxiter": 5, "xatol": 1e-3}}, r"options\['xatol'\] has no optframe meaning"),
+        ({"options": 5}, r"options must be a dict like scipy's"),
+        ({"constraints": ()}, r"constraints= is not supported: optframe minimises over a box"),
+        ({"hess": None}, r"hess= is not supported"),
+        ({"tol": 1e-6, "gtol": 1e-6}, r"give tol \(scipy's name\) or gtol, not both"),
+    ],
+)
 def test_scipy_keywords_without_a_meaning_here_are_explained(kwargs, message):
     with pytest.raises(ParameterError, match=message):
         optframe.minimize(lambda x: float(x @ x), [(-1, 1)] * 2, **kwargs)
@@ -271,12 +291,15 @@ def test_a_raising_callback_is_wrapped_naming_the_callback():
         optframe.minimize(lambda x: float(x @ x), [(-1, 1)] * 2, seed=0, callback=watcher)
 
 
-@pytest.mark.parametrize("rule, value, message", [
-    ("max_time", float("inf"), r"max_time must be a positive number \(finite\), got inf"),
-    ("gtol", float("inf"), r"gtol must be a positive number \(finite\), got inf"),
-    ("target", float("inf"), r"target must be a finite number, got inf"),
-    ("target", float("-inf"), r"target must be a finite number, got -inf"),
-])
+@pytest.mark.parametrize(
+    "rule, value, message",
+    [
+        ("max_time", float("inf"), r"max_time must be a positive number \(finite\), got inf"),
+        ("gtol", float("inf"), r"gtol must be a positive number \(finite\), got inf"),
+        ("target", float("inf"), r"target must be a finite number, got inf"),
+        ("target", float("-inf"), r"target must be a finite number, got -inf"),
+    ],
+)
 def test_non_finite_stopping_rules_are_refused(rule, value, message):
     with pytest.raises(ValueError, match=message):
         optframe.minimize(lambda x: float(x @ x), [(-1, 1)] * 2, **{rule: value})

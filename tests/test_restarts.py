@@ -28,8 +28,9 @@ def run(spec, problem=RASTRIGIN, seed=1, **stopping):
 
 
 # ----------------------------------------------------------------- grammar
-@pytest.mark.parametrize("spec", ["(em>bfgs)*", "cma*(grow=2)>bfgs", "((em(m=3)>bfgs(top=2))*(restarts=3)>lm)*",
-                                  "em>bfgs*", "(em>bfgs)"])
+@pytest.mark.parametrize(
+    "spec", ["(em>bfgs)*", "cma*(grow=2)>bfgs", "((em(m=3)>bfgs(top=2))*(restarts=3)>lm)*", "em>bfgs*", "(em>bfgs)"]
+)
 def test_grammar_round_trips(spec):
     items = parse_chain(spec)
     again = parse_chain(">".join(map(str, items)))
@@ -43,10 +44,18 @@ def test_grammar_structure():
     assert parse_chain("(em>bfgs)") == [StageSpec("em"), StageSpec("bfgs")]  # parentheses alone only group
 
 
-@pytest.mark.parametrize("spec, match", [("em**", "more than one"), ("em*x", "must be followed"),
-                                         ("(em>bfgs", "unbalanced"), ("em*(restarts=0)", "restarts"),
-                                         ("em*(grow=2, grow_param='zz')", "zz"), ("bfgs*(grow=2)", "population"),
-                                         ("em*(nope=1)", "nope")])
+@pytest.mark.parametrize(
+    "spec, match",
+    [
+        ("em**", "more than one"),
+        ("em*x", "must be followed"),
+        ("(em>bfgs", "unbalanced"),
+        ("em*(restarts=0)", "restarts"),
+        ("em*(grow=2, grow_param='zz')", "zz"),
+        ("bfgs*(grow=2)", "population"),
+        ("em*(nope=1)", "nope"),
+    ],
+)
 def test_grammar_errors_are_one_line(spec, match):
     with pytest.raises((SpecError, ParameterError), match=match):
         optframe.make_algorithm(spec)
@@ -63,8 +72,9 @@ def test_restarts_spend_the_whole_budget_and_every_restart_is_a_stage():
     once = run("em>bfgs")
     again = run("(em>bfgs)*")
     assert once.nfev < 400 and again.nfev == 3000 and again.stop_reason == "budget"
-    assert len(again.stages) > 10 and all(s.message.startswith(f"restart {i // 2 + 1}:")
-                                          for i, s in enumerate(again.stages))
+    assert len(again.stages) > 10 and all(
+        s.message.startswith(f"restart {i // 2 + 1}:") for i, s in enumerate(again.stages)
+    )
     assert sum(s.nfev for s in again.stages) == again.nfev
     assert again.fun <= once.fun
     # each restart's trace slice lies in its own evaluation range
@@ -85,8 +95,12 @@ def test_restarts_are_reproducible_and_use_fresh_streams():
 
 def test_ipop_growth_doubles_the_population():
     r = run("em(m=4, max_iter=3)*(grow=2, restarts=4)", max_evals=10_000)
-    assert [s.method for s in r.stages] == ["em(m=4, max_iter=3)", "em(m=8, max_iter=3)", "em(m=16, max_iter=3)",
-                                            "em(m=32, max_iter=3)"]
+    assert [s.method for s in r.stages] == [
+        "em(m=4, max_iter=3)",
+        "em(m=8, max_iter=3)",
+        "em(m=16, max_iter=3)",
+        "em(m=32, max_iter=3)",
+    ]
     assert [s.nfev for s in r.stages] == [4 + 3 * 3, 8 + 7 * 3, 16 + 15 * 3, 32 + 31 * 3]
 
 
@@ -109,7 +123,8 @@ def test_callback_sees_the_restart_number():
     seen = set()
     p = optframe.make_problem(RASTRIGIN)
     optframe.make_algorithm("(em(max_iter=2)>bfgs)*(restarts=3)").run(
-        p, seed=0, stopping=Stopping(max_evals=2000), callback=lambda info: seen.add(info.stage))
+        p, seed=0, stopping=Stopping(max_evals=2000), callback=lambda info: seen.add(info.stage)
+    )
     assert {"em#1", "em#2", "em#3", "bfgs#1"} <= seen
 
 
@@ -197,8 +212,9 @@ def test_memory_skips_starts_near_known_basins():
     chain = optframe.make_algorithm("bfgs(memory=True)*(start='best')")
     r = chain.run(problem, x0=x_star + 0.3, seed=0, stopping=Stopping(max_evals=2000))
     assert r.stages[-1].message.endswith("(basin memory)") and r.nfev < 2000
-    plain = optframe.make_algorithm("bfgs*(start='best')").run(problem, x0=x_star + 0.3, seed=0,
-                                                               stopping=Stopping(max_evals=2000))
+    plain = optframe.make_algorithm("bfgs*(start='best')").run(
+        problem, x0=x_star + 0.3, seed=0, stopping=Stopping(max_evals=2000)
+    )
     assert plain.nfev == 2000
 
 
@@ -210,8 +226,14 @@ def test_memory_with_top_k_refines_only_new_basins():
     assert local_mem < local_all and r_mem.success
 
 
-@pytest.mark.parametrize("spec", ["(em(max_iter=5)>bfgs(top=3, memory=True))*",
-                                  "bfgs(memory=4)*(grow_budget=2, budget=30)", "em*(grow=2)>ccd(budget=50)"])
+@pytest.mark.parametrize(
+    "spec",
+    [
+        "(em(max_iter=5)>bfgs(top=3, memory=True))*",
+        "bfgs(memory=4)*(grow_budget=2, budget=30)",
+        "em*(grow=2)>ccd(budget=50)",
+    ],
+)
 def test_composites_obey_the_conformance_rules(spec):
     for budget in (7, 300):
         problem, rec = make_sphere(with_gradient=False)
@@ -225,5 +247,8 @@ def test_grow_finds_a_conventional_population_name():
     pytest.importorskip("cma")
     # pycma's population is 'popsize', left at None: the restart starts from its 4 + floor(3 ln n) = 7
     r = run("(cma(max_iter=3)>bfgs(budget=20))*(grow=2, restarts=3)", problem="hedar:rastrigin(n=3)", max_evals=5000)
-    assert [s.method for s in r.stages[::2]] == ["cma(max_iter=3)", "cma(popsize=14, max_iter=3)",
-                                                 "cma(popsize=28, max_iter=3)"]
+    assert [s.method for s in r.stages[::2]] == [
+        "cma(max_iter=3)",
+        "cma(popsize=14, max_iter=3)",
+        "cma(popsize=28, max_iter=3)",
+    ]

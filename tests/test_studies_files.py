@@ -39,8 +39,11 @@ def test_a_valid_study_loads_with_its_runs(tmp_path):
     study = load_study(write(tmp_path, sp.study_text()))
     assert study.name == "tiny" and study.seed == 11 and study.repetitions == 2
     assert [a.label for a in study.algorithms] == ["rs", "rs b=5", "rs b=50"]
-    assert [a.spec for a in study.algorithms] == ["random_search(batch=20)", "random_search(batch=5)",
-                                                  "random_search(batch=50)"]
+    assert [a.spec for a in study.algorithms] == [
+        "random_search(batch=20)",
+        "random_search(batch=5)",
+        "random_search(batch=50)",
+    ]
     assert study.algorithms[1].tags == {"b": 5}
     assert study.n_runs == 3 * 2 * 2 == len(study.runs())
     assert study.targets == (0.1, 0.01)
@@ -49,7 +52,7 @@ def test_a_valid_study_loads_with_its_runs(tmp_path):
 
 
 def test_stopping_overrides_algorithm_beats_problem_beats_study(tmp_path):
-    algos = '''
+    algos = """
 [[algorithms]]
 label = "a"
 spec = "random_search"
@@ -58,7 +61,7 @@ stopping = { max_evals = 50 }
 [[algorithms]]
 label = "b"
 spec = "random_search"
-'''
+"""
     study = load_study(write(tmp_path, sp.study_text(algorithms=algos, extra='start = "uniform"')))
     by = {(t.algorithm, t.problem): dict(t.stopping) for t in expand(study)}
     assert by["a", "sphere2"]["max_evals"] == 50 and by["a", "sphere3"]["max_evals"] == 50
@@ -93,14 +96,14 @@ def test_uniform_start_is_shared_by_every_algorithm(tmp_path):
 
 
 def test_grid_values_fill_typed_stopping_and_tags(tmp_path):
-    problems = '''
+    problems = """
 [[problems]]
 label = "sphere k={k}"
 spec = "studytest:sphere(n=2)"
 grid = { k = [1, 2], tol = [0.1] }
 stopping = { target_gap = "{tol}" }
 tags = { tolerance = "{tol}", note = "k is {k}" }
-'''
+"""
     study = load_study(write(tmp_path, sp.study_text(problems=problems)))
     assert [p.label for p in study.problems] == ["sphere k=1", "sphere k=2"]
     assert study.problems[0].stopping == {"target_gap": 0.1}
@@ -108,11 +111,11 @@ tags = { tolerance = "{tol}", note = "k is {k}" }
 
 
 def test_spec_with_braces_is_literal_without_a_grid(tmp_path):
-    problems = '''
+    problems = """
 [[problems]]
 label = "{weird}"
 spec = "studytest:sphere(n=2)"
-'''
+"""
     study = load_study(write(tmp_path, sp.study_text(problems=problems)))
     assert study.problems[0].label == "{weird}"
 
@@ -129,8 +132,11 @@ def test_missing_file():
 
 
 def test_unknown_keys_name_the_key_and_suggest(tmp_path):
-    text = sp.study_text().replace("repetitions = 2", "repetitons = 2").replace("[stopping]\nmax_evals",
-                                                                                   "[stopping]\nmax_evalz")
+    text = (
+        sp.study_text()
+        .replace("repetitions = 2", "repetitons = 2")
+        .replace("[stopping]\nmax_evals", "[stopping]\nmax_evalz")
+    )
     err = error_of(tmp_path, text)
     msg = str(err)
     assert "repetitons: unknown key 'repetitons'; did you mean 'repetitions'?" in msg
@@ -139,7 +145,7 @@ def test_unknown_keys_name_the_key_and_suggest(tmp_path):
 
 
 def test_bad_specs_and_unknown_problems_name_key_and_value(tmp_path):
-    algos = '''
+    algos = """
 [[algorithms]]
 label = "bad range"
 spec = "random_search(batch=0)"
@@ -151,19 +157,24 @@ spec = "random_search(batch=(1"
 [[algorithms]]
 label = "unknown"
 spec = "no_such_algorithm"
-'''
-    problems = '''
+"""
+    problems = """
 [[problems]]
 spec = "no_such:problem"
 
 [[problems]]
 label = "bad parameter"
 spec = "studytest:sphere(m=3)"
-'''
+"""
     err = error_of(tmp_path, sp.study_text(algorithms=algos, problems=problems))
     keys = [k for k, _ in err.problems]
-    assert keys == ["algorithms[0].spec", "algorithms[1].spec", "algorithms[2].spec", "problems[0].spec",
-                    "problems[1].spec"]
+    assert keys == [
+        "algorithms[0].spec",
+        "algorithms[1].spec",
+        "algorithms[2].spec",
+        "problems[0].spec",
+        "problems[1].spec",
+    ]
     msg = str(err)
     assert "'random_search(batch=0)'" in msg and "batch" in msg
     assert "unbalanced '('" in msg
@@ -172,17 +183,20 @@ spec = "studytest:sphere(m=3)"
     assert "unknown parameter 'm'" in msg
 
 
-@pytest.mark.parametrize("line, key, words", [
-    ('seed = -1', "seed", "integer >= 0"),
-    ('repetitions = 0', "repetitions", "integer >= 1"),
-    ('repetitions = 1.5', "repetitions", "integer >= 1"),
-    ('targets = [0.1, -1]', "targets[1]", "positive number"),
-    ('targets = []', "targets", "non-empty list"),
-    ('start = "random"', "start", "'none', 'uniform'"),
-    ('nonfinite = "ignore"', "nonfinite", "'stop', 'inf'"),
-    ('plugins = ["./missing_plugin.py"]', "plugins", "not found"),
-    ('plugins = ["no_such_module_xyz"]', "plugins", "cannot import"),
-])
+@pytest.mark.parametrize(
+    "line, key, words",
+    [
+        ("seed = -1", "seed", "integer >= 0"),
+        ("repetitions = 0", "repetitions", "integer >= 1"),
+        ("repetitions = 1.5", "repetitions", "integer >= 1"),
+        ("targets = [0.1, -1]", "targets[1]", "positive number"),
+        ("targets = []", "targets", "non-empty list"),
+        ('start = "random"', "start", "'none', 'uniform'"),
+        ('nonfinite = "ignore"', "nonfinite", "'stop', 'inf'"),
+        ('plugins = ["./missing_plugin.py"]', "plugins", "not found"),
+        ('plugins = ["no_such_module_xyz"]', "plugins", "cannot import"),
+    ],
+)
 def test_bad_top_level_values(tmp_path, line, key, words):
     text = sp.study_text()
     field = line.split(" = ")[0]
@@ -192,12 +206,15 @@ def test_bad_top_level_values(tmp_path, line, key, words):
     assert any(k == key and words in m for k, m in err.problems), err.problems
 
 
-@pytest.mark.parametrize("stopping, key, words", [
-    ("max_evals = 0", "stopping.max_evals", "integer >= 1"),
-    ("max_time = -1", "stopping.max_time", "positive"),
-    ('target = "low"', "stopping.target", "number"),
-    ("target = 0.0\ntarget_gap = 1e-3", "stopping", "not both"),
-])
+@pytest.mark.parametrize(
+    "stopping, key, words",
+    [
+        ("max_evals = 0", "stopping.max_evals", "integer >= 1"),
+        ("max_time = -1", "stopping.max_time", "positive"),
+        ('target = "low"', "stopping.target", "number"),
+        ("target = 0.0\ntarget_gap = 1e-3", "stopping", "not both"),
+    ],
+)
 def test_bad_stopping_rules(tmp_path, stopping, key, words):
     err = error_of(tmp_path, sp.study_text(stopping=stopping))
     assert any(k == key and words in m for k, m in err.problems), err.problems
@@ -210,7 +227,7 @@ def test_missing_name_and_lists(tmp_path):
 
 
 def test_duplicate_labels_and_bad_grid_placeholders(tmp_path):
-    algos = '''
+    algos = """
 [[algorithms]]
 label = "same"
 spec = "random_search"
@@ -223,7 +240,7 @@ spec = "random_search(batch=3)"
 label = "g {nope}"
 spec = "random_search(batch={b})"
 grid = { b = [1, 2] }
-'''
+"""
     err = error_of(tmp_path, sp.study_text(algorithms=algos))
     msg = str(err)
     assert "'same' is used twice" in msg
@@ -232,7 +249,8 @@ grid = { b = [1, 2] }
 
 def test_target_gap_needs_a_known_optimum(tmp_path):
     plugin = tmp_path / "nostar.py"
-    plugin.write_text(textwrap.dedent('''
+    plugin.write_text(
+        textwrap.dedent("""
         import optframe
         from optframe.registry import problems
         class NoStar(optframe.Problem):
@@ -242,11 +260,12 @@ def test_target_gap_needs_a_known_optimum(tmp_path):
                 return (X ** 2).sum(axis=1)
         if "studytest:nostar" not in problems:
             optframe.register_problem("studytest:nostar", NoStar)
-    '''))
-    problems = '''
+    """)
+    )
+    problems = """
 [[problems]]
 spec = "studytest:nostar"
-'''
+"""
     text = sp.study_text(problems=problems, stopping="max_evals = 100\ntarget_gap = 1e-3")
     text = text.replace("plugins = [", "plugins = ['nostar.py', ")
     err = error_of(tmp_path, text)
@@ -272,7 +291,7 @@ def test_parse_study_from_text():
 
 
 def test_a_problem_may_fix_the_start_point(tmp_path):
-    problems = '''
+    problems = """
 [[problems]]
 label = "fixed start"
 spec = "studytest:sphere(n=2)"
@@ -282,12 +301,12 @@ x0 = [0.9, -0.9]
 label = "fixed population"
 spec = "studytest:sphere(n=2)"
 x0 = [[0.9, -0.9], [0.1, 0.2]]
-'''
+"""
     study = load_study(write(tmp_path, sp.study_text(problems=problems, extra='start = "uniform"')))
     assert study.problems[0].x0 == (0.9, -0.9) and study.problems[1].x0 == ((0.9, -0.9), (0.1, 0.2))
     recs = [execute_run(t) for t in expand(study) if t.repetition == 0 and t.algorithm == "rs"]
     assert recs[0]["x0"] == [0.9, -0.9] and recs[1]["x0"] == [[0.9, -0.9], [0.1, 0.2]]
-    assert recs[0]["trace_f"][0] == pytest.approx(0.6 ** 2 + 1.2 ** 2)  # the start is evaluated first
+    assert recs[0]["trace_f"][0] == pytest.approx(0.6**2 + 1.2**2)  # the start is evaluated first
     bad = problems.replace("x0 = [0.9, -0.9]", "x0 = [2.0, 0.0]").replace("[[0.9, -0.9], [0.1, 0.2]]", '"middle"')
     err = error_of(tmp_path, sp.study_text(problems=bad))
     assert [k for k, _ in err.problems] == ["problems[1].x0", "problems[0].x0"]
@@ -295,16 +314,18 @@ x0 = [[0.9, -0.9], [0.1, 0.2]]
 
 
 def test_a_grid_list_gives_exactly_its_points(tmp_path):
-    problems = '''
+    problems = """
 [[problems]]
 label = "sphere k={k}"
 spec = "studytest:sphere(n=2)"
 grid = [{ k = 1, tol = 0.1 }, { k = 3, tol = 1e-3 }]
 stopping = { target_gap = "{tol}" }
-'''
+"""
     study = load_study(write(tmp_path, sp.study_text(problems=problems)))
     assert [(p.label, p.stopping["target_gap"], p.tags) for p in study.problems] == [
-        ("sphere k=1", 0.1, {"k": 1, "tol": 0.1}), ("sphere k=3", 1e-3, {"k": 3, "tol": 1e-3})]
+        ("sphere k=1", 0.1, {"k": 1, "tol": 0.1}),
+        ("sphere k=3", 1e-3, {"k": 3, "tol": 1e-3}),
+    ]
     bad = problems.replace("{ k = 3, tol = 1e-3 }", "{ k = 3 }").replace('"{tol}"', '"{tolerance}"')
     err = error_of(tmp_path, sp.study_text(problems=bad))
     assert [k for k, _ in err.problems][0] == "problems[0].grid"

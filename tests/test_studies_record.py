@@ -12,8 +12,16 @@ DERIVED = {"gap", "failed", "tolerance", "within_tolerance"}  # computed by the 
 
 
 def _task(**kw) -> RunTask:
-    base = dict(study="s", algorithm="rs", problem="booth", repetition=0, algorithm_spec="random_search(batch=10)",
-                problem_spec="hedar:booth", seed=3, stopping=(("max_evals", 40),))
+    base = dict(
+        study="s",
+        algorithm="rs",
+        problem="booth",
+        repetition=0,
+        algorithm_spec="random_search(batch=10)",
+        problem_spec="hedar:booth",
+        seed=3,
+        stopping=(("max_evals", 40),),
+    )
     return RunTask(**{**base, **kw})
 
 

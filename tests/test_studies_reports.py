@@ -22,7 +22,8 @@ def _no_test_plugins_left():
     yield
     sp.unregister()
 
-ALGOS = '''
+
+ALGOS = """
 [[algorithms]]
 label = "A"
 spec = "random_search"
@@ -30,12 +31,12 @@ spec = "random_search"
 [[algorithms]]
 label = "B"
 spec = "random_search(batch=10)"
-'''
-PROBLEMS = '''
+"""
+PROBLEMS = """
 [[problems]]
 label = "P"
 spec = "studytest:sphere(n=2)"
-'''
+"""
 
 # (algorithm, repetition): (nfev, fun, trace [(nfev, best f)], error, tags)
 RUNS = {
@@ -49,22 +50,45 @@ RUNS = {
 
 
 def record(algo, rep, nfev, fun, trace, error, tags):
-    rec = {"study": "fixed", "algorithm": algo, "problem": "P", "repetition": rep,
-           "algorithm_spec": "random_search", "problem_spec": "studytest:sphere(n=2)", "seed": 1,
-           "seed_key": ["fixed", algo, "P", rep], "n": 2, "f_star": 0.0, "tags": tags, "stopping": {}}
+    rec = {
+        "study": "fixed",
+        "algorithm": algo,
+        "problem": "P",
+        "repetition": rep,
+        "algorithm_spec": "random_search",
+        "problem_spec": "studytest:sphere(n=2)",
+        "seed": 1,
+        "seed_key": ["fixed", algo, "P", rep],
+        "n": 2,
+        "f_star": 0.0,
+        "tags": tags,
+        "stopping": {},
+    }
     if error:
         rec.update(error_type=error, error_message="boom")
         return rec
-    rec.update(x=[0.3, 0.3], fun=fun, nfev=nfev, njev=nfev // 10, nit=nfev // 10, success=fun <= 1e-3,
-               stop_reason="budget", message="", time=nfev / 1000, trace_nfev=[t[0] for t in trace],
-               trace_f=[t[1] for t in trace], stages=[{"spec": "random_search", "fun": fun, "nfev": nfev}])
+    rec.update(
+        x=[0.3, 0.3],
+        fun=fun,
+        nfev=nfev,
+        njev=nfev // 10,
+        nit=nfev // 10,
+        success=fun <= 1e-3,
+        stop_reason="budget",
+        message="",
+        time=nfev / 1000,
+        trace_nfev=[t[0] for t in trace],
+        trace_f=[t[1] for t in trace],
+        stages=[{"spec": "random_search", "fun": fun, "nfev": nfev}],
+    )
     return rec
 
 
 @pytest.fixture
 def store(tmp_path):
     text = sp.study_text(name="fixed", repetitions=3, algorithms=ALGOS, problems=PROBLEMS).replace(
-        "targets = [1e-1, 1e-2]", "targets = [1e-1, 1e-3]")
+        "targets = [1e-1, 1e-2]", "targets = [1e-1, 1e-3]"
+    )
     (tmp_path / "fixed.toml").write_text(text)
     study = parse_study(text, str(tmp_path / "fixed.toml"))
     path = tmp_path / "fixed.sqlite"
@@ -171,12 +195,17 @@ def test_plots_of_a_real_study(tmp_path):
     from optframe.studies import run_study
 
     path = tmp_path / "s.toml"
-    path.write_text(sp.study_text(algorithms='''
+    path.write_text(
+        sp.study_text(
+            algorithms="""
 [[algorithms]]
 label = "rs step={step}"
 spec = "random_search(batch={step})"
 grid = { step = [5, 50] }
-''', extra='start = "uniform"'))
+""",
+            extra='start = "uniform"',
+        )
+    )
     run_study(path, executor="serial", store=tmp_path / "s.sqlite", progress=False)
     rep = report(tmp_path / "s.sqlite", plots=tmp_path / "plots")
     # no tolerance tags or target_gap: no precision plot; the grid's "step" tags give the step plot
@@ -190,11 +219,16 @@ def test_a_problem_without_known_optimum(tmp_path):
     from optframe.studies import run_study
 
     path = tmp_path / "s.toml"
-    path.write_text(sp.study_text(problems='''
+    path.write_text(
+        sp.study_text(
+            problems="""
 [[problems]]
 label = "unknown optimum"
 spec = "studytest:nostar"
-''', extra='start = "uniform"'))
+""",
+            extra='start = "uniform"',
+        )
+    )
     run_study(path, executor="serial", store=tmp_path / "s.sqlite", progress=False)
     rep = report(tmp_path / "s.sqlite", plots=tmp_path / "plots")
     row = rep.table.loc[("tiny", "unknown optimum", "rs")]
@@ -209,17 +243,21 @@ def test_step_plot_counts_the_last_stages_steps():
     from optframe.studies.plots import last_stage_steps
 
     key = {"study": "s", "algorithm": "a", "problem": "p"}
-    runs = pd.DataFrame([
-        {**key, "repetition": 0, "nfev": 150, "stages": [{"nfev": 100}, {"nfev": 50}]},
-        {**key, "repetition": 1, "nfev": 21, "stages": [{"nfev": 21}]},
-    ])
-    traces = pd.DataFrame([
-        {**key, "repetition": 0, "nfev": 10, "best_f": 1.0},   # found by the first stage
-        {**key, "repetition": 0, "nfev": 101, "best_f": 0.5},  # the last stage's start point: step 0
-        {**key, "repetition": 0, "nfev": 150, "best_f": 0.1},  # its 49th and last step
-        {**key, "repetition": 1, "nfev": 1, "best_f": 2.0},
-        {**key, "repetition": 1, "nfev": 21, "best_f": 0.2},
-    ])
+    runs = pd.DataFrame(
+        [
+            {**key, "repetition": 0, "nfev": 150, "stages": [{"nfev": 100}, {"nfev": 50}]},
+            {**key, "repetition": 1, "nfev": 21, "stages": [{"nfev": 21}]},
+        ]
+    )
+    traces = pd.DataFrame(
+        [
+            {**key, "repetition": 0, "nfev": 10, "best_f": 1.0},  # found by the first stage
+            {**key, "repetition": 0, "nfev": 101, "best_f": 0.5},  # the last stage's start point: step 0
+            {**key, "repetition": 0, "nfev": 150, "best_f": 0.1},  # its 49th and last step
+            {**key, "repetition": 1, "nfev": 1, "best_f": 2.0},
+            {**key, "repetition": 1, "nfev": 21, "best_f": 0.2},
+        ]
+    )
     steps_runs, steps_traces = last_stage_steps(runs, traces)
     assert steps_traces["nfev"].tolist() == [-91, 0, 49, 0, 20]
     assert steps_runs["nfev"].tolist() == [49, 20]

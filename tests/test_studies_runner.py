@@ -25,7 +25,8 @@ def _no_test_plugins_left():
     yield
     sp.unregister()
 
-FAILING = '''
+
+FAILING = """
 [[algorithms]]
 label = "rs"
 spec = "random_search(batch=20)"
@@ -33,7 +34,7 @@ spec = "random_search(batch=20)"
 [[algorithms]]
 label = "buggy"
 spec = "studytest_fail(after=7)"
-'''
+"""
 
 
 def study_file(tmp_path, text=None, name="study.toml"):
@@ -65,11 +66,13 @@ def test_serial_processes_and_dask_give_identical_stores(tmp_path):
     # a scheduler given by address (here a threaded cluster on loopback TCP, started by the test)
     from distributed import LocalCluster
 
-    with LocalCluster(n_workers=1, threads_per_worker=2, processes=False, host="127.0.0.1", protocol="tcp",
-                      dashboard_address=None) as cluster:
+    with LocalCluster(
+        n_workers=1, threads_per_worker=2, processes=False, host="127.0.0.1", protocol="tcp", dashboard_address=None
+    ) as cluster:
         assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
-        run_study(study, executor="dask", address=cluster.scheduler_address, store=tmp_path / "addr.sqlite",
-                  progress=False)
+        run_study(
+            study, executor="dask", address=cluster.scheduler_address, store=tmp_path / "addr.sqlite", progress=False
+        )
     stores["dask", "address"] = sp.snapshot(tmp_path / "addr.sqlite")
     reference = stores["serial", 1]
     assert len(reference[0]) == study.n_runs and len(reference[1]) > study.n_runs
@@ -183,11 +186,11 @@ def _kill_when(proc, store, at_least, timeout=60.0):
 
 @pytest.mark.parametrize("executor", ["serial", "process"])
 def test_sigkill_part_way_then_resume_equals_an_uninterrupted_run(tmp_path, executor):
-    problems = '''
+    problems = """
 [[problems]]
 label = "slow"
 spec = "studytest:slow(n=2, delay=0.002)"
-'''
+"""
     text = sp.study_text(repetitions=8, problems=problems, stopping="max_evals = 100")
     path = study_file(tmp_path, text)
     n_runs = 3 * 8
@@ -195,8 +198,12 @@ spec = "studytest:slow(n=2, delay=0.002)"
     run_study(path, executor="serial", store=reference, progress=False)
     store = tmp_path / "killed.sqlite"
     for at_least in (3, 12):  # killed twice, at different points
-        proc = subprocess.Popen(_cli(path, store, "--executor", executor, "--workers", "2"), start_new_session=True,
-                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        proc = subprocess.Popen(
+            _cli(path, store, "--executor", executor, "--workers", "2"),
+            start_new_session=True,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+        )
         _kill_when(proc, store, at_least)
         assert proc.returncode == -signal.SIGKILL
         assert at_least <= count(store) < n_runs
@@ -242,13 +249,19 @@ def test_cli_run_report_list_check(tmp_path, capsys):
 def test_cli_errors_are_one_line(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text(sp.study_text().replace("repetitions = 2", "repetitons = 2"))
-    proc = subprocess.run([sys.executable, "-m", "optframe.studies", "run", str(bad),
-                           "--store", str(tmp_path / "x.sqlite")], capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "optframe.studies", "run", str(bad), "--store", str(tmp_path / "x.sqlite")],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 2
     assert proc.stderr.startswith(f"optframe: error: {bad}: repetitons: unknown key 'repetitons'")
     assert not (tmp_path / "x.sqlite").exists()
-    proc = subprocess.run([sys.executable, "-m", "optframe.studies", "report", str(tmp_path / "none.sqlite")],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "optframe.studies", "report", str(tmp_path / "none.sqlite")],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 2 and "no study store at" in proc.stderr
 
 

@@ -39,11 +39,13 @@ def write(path, text):
 
 
 def study(name="tiny", *, report="", algorithms=None, problems=None, repetitions=2, stopping="max_evals = 200"):
-    return sp.study_text(name, repetitions=repetitions, algorithms=algorithms, problems=problems,
-                         stopping=stopping) + report
+    return (
+        sp.study_text(name, repetitions=repetitions, algorithms=algorithms, problems=problems, stopping=stopping)
+        + report
+    )
 
 
-REPORT = '''
+REPORT = """
 [report]
 print = ["by-batch", "results"]
 
@@ -59,7 +61,7 @@ where = "tags.b >= 5"
 "dist" = "max(extra.distance)"
 "first stage nfev" = "first(stages[0].nfev)"
 "nfev of solved" = "mean(nfev where gap <= 0.1)"
-'''
+"""
 
 
 # ---------------------------------------------------------------------- fields and columns
@@ -90,7 +92,7 @@ def test_aggregations_skip_missing_values():
 
 
 def test_report_sections_are_validated_with_every_mistake_named(tmp_path):
-    bad = '''
+    bad = """
 [report]
 print = ["nope"]
 colour = 1
@@ -101,12 +103,20 @@ rows = ["tags.b", "bogus"]
 tolerance = 1.0
 [report.tables.columns]
 "a" = "avg(fun)"
-'''
+"""
     with pytest.raises(StudyError) as info:
         load_study(write(tmp_path / "s.toml", study(report=bad)))
     text = str(info.value)
-    for piece in ("report.colour", "report.print", "'nope'", "report.tables[0].rows", "bogus",
-                  "report.tables[0].columns.a", "avg", "report.tables[0].tolerance"):
+    for piece in (
+        "report.colour",
+        "report.print",
+        "'nope'",
+        "report.tables[0].rows",
+        "bogus",
+        "report.tables[0].columns.a",
+        "avg",
+        "report.tables[0].tolerance",
+    ):
         assert piece in text, piece
     with pytest.raises(TableSpecError):
         parse_report({"tables": [{"name": "results", "columns": {"a": "mean(fun)"}}]})
@@ -114,7 +124,7 @@ tolerance = 1.0
 
 # ---------------------------------------------------------------------- study file features
 def test_algorithms_can_run_on_some_problems_only(tmp_path):
-    algos = '''
+    algos = """
 [[algorithms]]
 label = "everywhere"
 spec = "random_search(batch=20)"
@@ -124,31 +134,41 @@ label = "on {p}"
 spec = "random_search(batch=5)"
 problems = ["{p}"]
 grid = { p = ["sphere3"] }
-'''
+"""
     s = load_study(write(tmp_path / "s.toml", study(algorithms=algos)))
-    assert [(a.label, p.label) for a, p in s.pairs()] == [("everywhere", "sphere2"), ("everywhere", "sphere3"),
-                                                          ("on sphere3", "sphere3")]
+    assert [(a.label, p.label) for a, p in s.pairs()] == [
+        ("everywhere", "sphere2"),
+        ("everywhere", "sphere3"),
+        ("on sphere3", "sphere3"),
+    ]
     assert s.n_runs == 3 * 2 == len(expand(s))
     with pytest.raises(StudyError, match=r"algorithms\[1\].*problems.*unknown problem label 'sphere4'"):
         load_study(write(tmp_path / "b.toml", study(algorithms=algos.replace('"sphere3"]', '"sphere4"]'))))
     with pytest.raises(StudyError, match="problems belongs to an algorithm"):
-        load_study(write(tmp_path / "c.toml", study(problems='''
+        load_study(
+            write(
+                tmp_path / "c.toml",
+                study(
+                    problems="""
 [[problems]]
 label = "sphere2"
 spec = "studytest:sphere(n=2)"
 problems = ["x"]
-''')))
+"""
+                ),
+            )
+        )
 
 
 def test_a_grid_axis_of_tables_varies_its_names_together(tmp_path):
-    probs = '''
+    probs = """
 [[problems]]
 label = "n={n} k={k}"
 spec = "studytest:sphere(n={n})"
 stopping = { max_evals = "{budget}" }
 grid.eps = [{ k = 1, budget = 100 }, { k = 2, budget = 300 }]
 grid.n = [2, 3, 4]
-'''
+"""
     s = load_study(write(tmp_path / "s.toml", study(problems=probs)))
     assert [p.label for p in s.problems] == ["n=2 k=1", "n=3 k=1", "n=4 k=1", "n=2 k=2", "n=3 k=2", "n=4 k=2"]
     assert s.problems[4].stopping == {"max_evals": 300} and s.problems[4].tags == {"k": 2, "budget": 300, "n": 3}
@@ -179,8 +199,9 @@ def suite_files(tmp_path):
     write(tmp_path / "parts" / "a.toml", study("part-a", report=REPORT))
     write(tmp_path / "parts" / "b.toml", study("part-b", repetitions=1))
     write(tmp_path / "inner.toml", 'name = "inner"\ninclude = ["parts/b.toml"]\n')
-    return write(tmp_path / "suite.toml", 'name = "suite"\ndescription = "two parts"\n'
-                                          'include = ["parts/a.toml", "inner.toml"]\n')
+    return write(
+        tmp_path / "suite.toml", 'name = "suite"\ndescription = "two parts"\ninclude = ["parts/a.toml", "inner.toml"]\n'
+    )
 
 
 def test_a_suite_loads_its_studies_in_order(tmp_path):
@@ -238,17 +259,41 @@ def test_a_report_section_edited_after_the_runs_needs_no_new_run(tmp_path):
 def runs_frame(rows):
     import pandas as pd
 
-    base = {"study": "s", "algorithm": "a", "problem": "p", "repetition": 0, "f_star": 0.0, "nfev": 10, "njev": 0,
-            "nit": 1, "time": 0.1, "success": True, "stop_reason": "gtol", "failed": False, "tags": {}, "stopping": {},
-            "extra": None, "stages": None, "x": None, "problem_spec": "studytest:sphere(n=2)", "n": 2}
+    base = {
+        "study": "s",
+        "algorithm": "a",
+        "problem": "p",
+        "repetition": 0,
+        "f_star": 0.0,
+        "nfev": 10,
+        "njev": 0,
+        "nit": 1,
+        "time": 0.1,
+        "success": True,
+        "stop_reason": "gtol",
+        "failed": False,
+        "tags": {},
+        "stopping": {},
+        "extra": None,
+        "stages": None,
+        "x": None,
+        "problem_spec": "studytest:sphere(n=2)",
+        "n": 2,
+    }
     return pd.DataFrame([{**base, **r} for r in rows])
 
 
 def test_across_spreads_a_column_over_the_values_of_a_field():
-    spec = parse_report({"tables": [{"name": "t", "rows": ["problem"], "across": "algorithm",
-                                     "columns": {"ok": "frac(success)"}}]}).tables[0]
-    runs = runs_frame([{"problem": "p", "algorithm": "a", "success": True}, {"problem": "p", "algorithm": "b",
-                       "success": False}, {"problem": "q", "algorithm": "b", "success": True}])
+    spec = parse_report(
+        {"tables": [{"name": "t", "rows": ["problem"], "across": "algorithm", "columns": {"ok": "frac(success)"}}]}
+    ).tables[0]
+    runs = runs_frame(
+        [
+            {"problem": "p", "algorithm": "a", "success": True},
+            {"problem": "p", "algorithm": "b", "success": False},
+            {"problem": "q", "algorithm": "b", "success": True},
+        ]
+    )
     df = build_table(runs, spec).parts[0][1]
     assert list(df.columns) == ["problem", "a", "b"]
     assert df.iloc[0].to_dict() == {"problem": "p", "a": "1/1", "b": "0/1"}
@@ -259,13 +304,29 @@ def test_a_solutions_table_clusters_points_and_matches_references():
     sp.register()
     import optframe
 
-    spec = parse_report({"tables": [{
-        "name": "sol", "kind": "solutions", "degrees": True, "tolerance": 0.5, "match": 1.0,
-        "reference": [[17.2, -180.0], [100.0, 100.0], [0.0, 0.0]],
-        "columns": {"runs ok": "frac(success)", "d": "max(extra.distance)"}}]}).tables[0]
+    spec = parse_report(
+        {
+            "tables": [
+                {
+                    "name": "sol",
+                    "kind": "solutions",
+                    "degrees": True,
+                    "tolerance": 0.5,
+                    "match": 1.0,
+                    "reference": [[17.2, -180.0], [100.0, 100.0], [0.0, 0.0]],
+                    "columns": {"runs ok": "frac(success)", "d": "max(extra.distance)"},
+                }
+            ]
+        }
+    ).tables[0]
     a, b = np.radians([17.1887, 179.9]), np.radians([0.0, 0.0])
-    runs = runs_frame([{"x": list(a), "fun": 0.1}, {"x": list(np.radians([17.2, -179.8])), "fun": 0.2},
-                       {"x": list(b), "fun": 0.3, "success": False}])
+    runs = runs_frame(
+        [
+            {"x": list(a), "fun": 0.1},
+            {"x": list(np.radians([17.2, -179.8])), "fun": 0.2},
+            {"x": list(b), "fun": 0.3, "success": False},
+        ]
+    )
     built = build_table(runs, spec, optframe.make_problem)
     (head, found), (_, refs) = built.parts
     assert "2 distinct points from 3 runs" in head
@@ -287,7 +348,7 @@ def test_chunks_are_sized_per_algorithm_and_problem():
     queue = deque(tasks)
     assert len(chunker.take(queue)) == 1  # nothing known yet: one run per message
     for t in tasks[:2]:
-        chunker.seen({"study": t.study, "algorithm": t.algorithm, "problem": t.problem, "wall_time": 2.0 ** -10})
+        chunker.seen({"study": t.study, "algorithm": t.algorithm, "problem": t.problem, "wall_time": 2.0**-10})
     queue = deque(tasks[2:])
     chunk = chunker.take(queue)
     assert len(chunk) == 20 and all(t.algorithm == "rs" for t in chunk)  # 20 ms of ~1 ms runs

@@ -52,24 +52,30 @@ def _with_summary(line: str) -> str:
 
 def test_a_summary_line_is_computed_from_the_runs(tmp_path, capsys):
     path = tmp_path / "summ.toml"
-    path.write_text(_with_summary('"runs {count(fun)}, nfev as tagged in {frac(nfev == tags.paper_nfev)}, '
-                                  'mean {mean(nfev):.1f}, rows {rows(t)}, cell {cell(t, 1, 1, nfev):g}, {{braces}}"'))
-    assert main(["run", str(path), "--executor", "serial", "--store", str(tmp_path / "s.sqlite"),
-                 "--no-progress"]) == 0
+    path.write_text(
+        _with_summary(
+            '"runs {count(fun)}, nfev as tagged in {frac(nfev == tags.paper_nfev)}, '
+            'mean {mean(nfev):.1f}, rows {rows(t)}, cell {cell(t, 1, 1, nfev):g}, {{braces}}"'
+        )
+    )
+    assert main(["run", str(path), "--executor", "serial", "--store", str(tmp_path / "s.sqlite"), "--no-progress"]) == 0
     out = capsys.readouterr().out
     assert out.rstrip().endswith("runs 3, nfev as tagged in 3/3, mean 300.0, rows 1, cell 300, {braces}")
     assert main(["report", str(path), "--store", str(tmp_path / "s.sqlite"), "--printed"]) == 0  # the same text
     assert capsys.readouterr().out.rstrip().endswith("rows 1, cell 300, {braces}")
 
 
-@pytest.mark.parametrize(("line", "message"), [
-    ("{mean(nope)}", "unknown field 'nope'"),
-    ("{frobnicate(fun)}", "unknown aggregation"),
-    ("{rows(missing)}", "no table 'missing'"),
-    ("{cell(t, 0, 1, nfev)}", "part 0 must be a whole number from 1"),
-    ("{cell(t, 1)}", "takes four arguments"),
-    ("an unmatched { brace", "unmatched brace"),
-])
+@pytest.mark.parametrize(
+    ("line", "message"),
+    [
+        ("{mean(nope)}", "unknown field 'nope'"),
+        ("{frobnicate(fun)}", "unknown aggregation"),
+        ("{rows(missing)}", "no table 'missing'"),
+        ("{cell(t, 0, 1, nfev)}", "part 0 must be a whole number from 1"),
+        ("{cell(t, 1)}", "takes four arguments"),
+        ("an unmatched { brace", "unmatched brace"),
+    ],
+)
 def test_a_bad_summary_line_fails_validation_naming_it(line, message):
     with pytest.raises(StudyError, match="report.summary") as err:
         parse_study(_with_summary(f'"{line}"'))
@@ -114,8 +120,11 @@ def _tiny_overrides() -> dict[str, dict[str, Any]]:
     t2[0]["grid"]["row"] = t2[0]["grid"]["row"][4:6]
     t3 = _data(PARTS / "table3.toml")
     keep = {"Beale", "Michalewicz (5)"}
-    t3_algos = [{**a, "problems": [p for p in a["problems"] if p in keep]} for a in t3["algorithms"]
-                if keep & set(a["problems"])]
+    t3_algos = [
+        {**a, "problems": [p for p in a["problems"] if p in keep]}
+        for a in t3["algorithms"]
+        if keep & set(a["problems"])
+    ]
     fig7 = _data(PARTS / "fig7.toml")["problems"]
     fig7[0]["grid"]["eps"], fig7[0]["grid"]["target"] = fig7[0]["grid"]["eps"][5:7], fig7[0]["grid"]["target"][:1]
     steps = _data(PARTS / "steps.toml")["algorithms"]
@@ -126,8 +135,12 @@ def _tiny_overrides() -> dict[str, dict[str, Any]]:
     return {
         "paper-table2": {"repetitions": 1, "algorithms": t2},
         "paper-table2-printed": {},
-        "paper-table3": {"repetitions": 1, "problems": [p for p in t3["problems"] if p["label"] in keep],
-                         "algorithms": t3_algos, "stopping": {"max_iter": 300}},
+        "paper-table3": {
+            "repetitions": 1,
+            "problems": [p for p in t3["problems"] if p["label"] in keep],
+            "algorithms": t3_algos,
+            "stopping": {"max_iter": 300},
+        },
         "paper-fig7": {"problems": fig7},
         "paper-table5": {"repetitions": 2},
         "paper-steps": {"repetitions": 1, "algorithms": steps},
@@ -140,15 +153,16 @@ def test_the_paper_runs_last_screen_explains_itself(tmp_path, monkeypatch, capsy
     real = load_study(PAPER)
     overrides = _tiny_overrides()
     assert set(overrides) == {s.name for s in real.studies}
-    parts = tuple(parse_study(Path(s.path).read_text(encoding="utf-8"), s.path, overrides=overrides[s.name])
-                  for s in real.studies)
+    parts = tuple(
+        parse_study(Path(s.path).read_text(encoding="utf-8"), s.path, overrides=overrides[s.name]) for s in real.studies
+    )
     tiny = Suite(name=real.name, path=real.path, text=real.text, data=real.data, studies=parts)
     monkeypatch.setattr(study_module, "load_study", lambda path, repetitions=None: tiny)
     monkeypatch.chdir(tmp_path)  # a store below the working directory is named relative to it, as results/ is
     assert main(["run", str(PAPER), "--executor", "serial", "--store", "paper.sqlite", "--no-progress"]) == 0
     out = capsys.readouterr().out.rstrip("\n").splitlines()
     assert [line for line in out if len(line) > 120] == []  # every table fits, or went to a file
-    summary = out[out.index("## Summary"):]
+    summary = out[out.index("## Summary") :]
     assert len(summary) <= 40
     screen = "\n".join(out[-40:])
     assert "## Summary" in screen and "studies/README.md" in screen and "docs/reproducing.md" in screen

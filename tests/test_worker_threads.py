@@ -21,8 +21,9 @@ def test_a_process_worker_has_one_blas_thread():
 
     ctx = _mp_context()
     me = os.getpid()
-    with ProcessPoolExecutor(1, mp_context=ctx, initializer=_init_worker,
-                             initargs=((), ctx.Event(), (me, process_identity(me)))) as pool:
+    with ProcessPoolExecutor(
+        1, mp_context=ctx, initializer=_init_worker, initargs=((), ctx.Event(), (me, process_identity(me)))
+    ) as pool:
         threads = pool.submit(blas_threads).result(timeout=60)
     assert threads, "numpy's BLAS was not found in the worker"
     assert set(threads) == {1}

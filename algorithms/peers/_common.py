@@ -20,8 +20,11 @@ __all__ = ["Projected", "require_stop_rule", "start_point"]
 
 def start_point(start: Start, ev: Evaluator, who: str, rng: np.random.Generator | None = None) -> np.ndarray:
     """Deprecated: use :func:`optframe.algorithm.start_point` ``(evaluator, start, rng)``."""
-    warnings.warn("peers._common.start_point is deprecated: use optframe.algorithm.start_point(evaluator, start, rng)",
-                  DeprecationWarning, stacklevel=2)
+    warnings.warn(
+        "peers._common.start_point is deprecated: use optframe.algorithm.start_point(evaluator, start, rng)",
+        DeprecationWarning,
+        stacklevel=2,
+    )
     return _start_point(ev, start, rng)
 
 
@@ -52,4 +55,3 @@ class Projected:
     def columns(self, X: np.ndarray) -> np.ndarray:
         """Values of the points in the columns of ``X`` ``(n, S)`` (scipy's vectorised layout)."""
         return self.ev.batch(project(np.asarray(X, dtype=float).T, self.lower, self.upper))
-

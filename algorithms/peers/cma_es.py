@@ -43,19 +43,30 @@ from optframe.result import Stopping
 
 #: pycma's termination keys -> optframe stop reasons.
 _REASONS = {
-    "tolfun": "ftol", "tolfunhist": "ftol", "tolfunrel": "ftol", "tolflatfitness": "stalled",
-    "tolx": "xtol", "tolstagnation": "stalled", "tolupsigma": "stalled", "noeffectaxis": "stalled",
-    "noeffectcoord": "stalled", "conditioncov": "stalled", "maxiter": "max_iter", "tolfacupx": "stalled",
+    "tolfun": "ftol",
+    "tolfunhist": "ftol",
+    "tolfunrel": "ftol",
+    "tolflatfitness": "stalled",
+    "tolx": "xtol",
+    "tolstagnation": "stalled",
+    "tolupsigma": "stalled",
+    "noeffectaxis": "stalled",
+    "noeffectcoord": "stalled",
+    "conditioncov": "stalled",
+    "maxiter": "max_iter",
+    "tolfacupx": "stalled",
 }
 
 
 @dataclass(frozen=True)
 class CMAParams(Params):
-    sigma0: float = param(0.2, "initial step size sigma_0 as a fraction of each variable's range",
-                          low=0, high=1, low_open=True)
+    sigma0: float = param(
+        0.2, "initial step size sigma_0 as a fraction of each variable's range", low=0, high=1, low_open=True
+    )
     popsize: int | None = param(None, "population size lambda of the first run (None: pycma's 4 + 3 ln n)", low=2)
-    restarts: int = param(0, "restarts with a larger population after the first run (IPOP; BIPOP's small "
-                             "runs come on top)", low=0)
+    restarts: int = param(
+        0, "restarts with a larger population after the first run (IPOP; BIPOP's small runs come on top)", low=0
+    )
     bipop: bool = param(False, "BIPOP: interleave small-population runs with small steps between the large ones")
     incpopsize: float = param(2.0, "population growth factor per large restart", low=1)
     max_iter: int | None = param(None, "generations over all runs (None: only pycma's per-run cap)", low=1)
@@ -74,7 +85,8 @@ class CMA(Algorithm[CMAParams]):
     def run(self, evaluator: Evaluator, start: Start, rng: np.random.Generator, stopping: Stopping) -> Outcome:
         cma = require("cma", "cma", self.name)
         return _Restarts(cma, self.params, evaluator, rng, stopping.iteration_cap(self.params.max_iter)).run(
-            start_point(evaluator, start, rng))
+            start_point(evaluator, start, rng)
+        )
 
 
 @dataclass(frozen=True)
@@ -146,15 +158,24 @@ class _Restarts:
             if runs - small_runs > p.restarts:
                 stops = dict(es.stop(check=False))
                 reason = next((_REASONS[k] for k in stops if k in _REASONS), "converged")
-                return self._outcome(reason, f"pycma ({runs} run{'s' if runs > 1 else ''}) stopped: "
-                                             + ", ".join(f"{k}={v}" for k, v in stops.items()))
+                return self._outcome(
+                    reason,
+                    f"pycma ({runs} run{'s' if runs > 1 else ''}) stopped: "
+                    + ", ".join(f"{k}={v}" for k, v in stops.items()),
+                )
 
     def _strategy(self, x0: np.ndarray, sigma_factor: float, popsize: int | None, maxiter: float | None) -> Any:
         rng = self.rng
         opts: dict[str, Any] = {
-            "bounds": [0.0, 1.0], "tolfun": self.p.tolfun, "tolx": self.p.tolx,
-            "randn": lambda lam, n: rng.standard_normal((int(lam), int(n))), "seed": np.nan,
-            "verbose": -9, "verb_log": 0, "verb_disp": 0, "signals_filename": "",  # no file polled per generation
+            "bounds": [0.0, 1.0],
+            "tolfun": self.p.tolfun,
+            "tolx": self.p.tolx,
+            "randn": lambda lam, n: rng.standard_normal((int(lam), int(n))),
+            "seed": np.nan,
+            "verbose": -9,
+            "verb_log": 0,
+            "verb_disp": 0,
+            "signals_filename": "",  # no file polled per generation
         }
         if popsize is not None:
             opts["popsize"] = popsize

@@ -51,9 +51,22 @@ _REASONS = {
     nlopt.ROUNDOFF_LIMITED: "stalled",
     nlopt.FAILURE: "stalled",
 }
-_CODE_NAMES = {getattr(nlopt, k): k for k in (
-    "SUCCESS", "STOPVAL_REACHED", "FTOL_REACHED", "XTOL_REACHED", "MAXEVAL_REACHED", "MAXTIME_REACHED",
-    "FAILURE", "INVALID_ARGS", "OUT_OF_MEMORY", "ROUNDOFF_LIMITED", "FORCED_STOP")}
+_CODE_NAMES = {
+    getattr(nlopt, k): k
+    for k in (
+        "SUCCESS",
+        "STOPVAL_REACHED",
+        "FTOL_REACHED",
+        "XTOL_REACHED",
+        "MAXEVAL_REACHED",
+        "MAXTIME_REACHED",
+        "FAILURE",
+        "INVALID_ARGS",
+        "OUT_OF_MEMORY",
+        "ROUNDOFF_LIMITED",
+        "FORCED_STOP",
+    )
+}
 
 #: What an objective answers once a stop is pending (NLopt is about to return; never used as a result).
 _AFTER_STOP = 1e300
@@ -277,8 +290,9 @@ class GnAgs(NloptGlobal[DeterministicGlobalParams]):
 class NloptLocalParams(NloptParams):
     ftol_rel: float | None = param(1e-12, "stop when f changes by less than ftol_rel * |f|", low=0, low_open=True)
     xtol_rel: float | None = param(1e-8, "stop when x changes by less than xtol_rel * |x|", low=0, low_open=True)
-    initial_step: float | None = param(None, "initial step of the derivative-free methods (None: NLopt's heuristic)",
-                                       low=0, low_open=True)
+    initial_step: float | None = param(
+        None, "initial step of the derivative-free methods (None: NLopt's heuristic)", low=0, low_open=True
+    )
 
 
 class NloptLocal(NloptAlgorithm[NloptLocalParams]):
@@ -346,8 +360,20 @@ def _available(cls: type[NloptAlgorithm]) -> bool:
     return hasattr(nlopt, cls.algorithm)
 
 
-_ALL: list[type[NloptAlgorithm]] = [GnMlslLds, GMlslLds, GnCrs2Lm, GnIsres, GnDirectL, GnEsch, GnAgs,
-                                    LdLbfgs, LdSlsqp, LnBobyqa, LnNelderMead, LnSbplx]
+_ALL: list[type[NloptAlgorithm]] = [
+    GnMlslLds,
+    GMlslLds,
+    GnCrs2Lm,
+    GnIsres,
+    GnDirectL,
+    GnEsch,
+    GnAgs,
+    LdLbfgs,
+    LdSlsqp,
+    LnBobyqa,
+    LnNelderMead,
+    LnSbplx,
+]
 
 #: key -> Algorithm subclass; the registry names them ``"nlopt:<key>"``.
 FAMILY: dict[str, type[Algorithm]] = {cls.name.split(":", 1)[1]: cls for cls in _ALL if _available(cls)}

@@ -27,8 +27,10 @@ UNCAPPED = 2**31 - 1
 
 #: How a wrapper gets gradients when the problem has no analytic one.
 FdChoice = Literal["scipy", "evaluator"]
-FD_DOC = ("finite differences when the problem has no analytic gradient: 'scipy' (scipy's own "
-          "forward differences) or 'evaluator' (the evaluator's counted central differences)")
+FD_DOC = (
+    "finite differences when the problem has no analytic gradient: 'scipy' (scipy's own "
+    "forward differences) or 'evaluator' (the evaluator's counted central differences)"
+)
 
 
 SP = TypeVar("SP", bound=Params)

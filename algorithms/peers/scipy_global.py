@@ -31,20 +31,34 @@ _GRADIENT_METHODS = ("L-BFGS-B", "SLSQP")
 # --------------------------------------------------------------------------- differential evolution
 @dataclass(frozen=True)
 class DEParams(Params):
-    strategy: Literal["best1bin", "best1exp", "rand1bin", "rand1exp", "rand2bin", "rand2exp",
-                      "randtobest1bin", "randtobest1exp", "currenttobest1bin", "currenttobest1exp",
-                      "best2bin", "best2exp"] = param("best1bin", "mutation/crossover strategy")
+    strategy: Literal[
+        "best1bin",
+        "best1exp",
+        "rand1bin",
+        "rand1exp",
+        "rand2bin",
+        "rand2exp",
+        "randtobest1bin",
+        "randtobest1exp",
+        "currenttobest1bin",
+        "currenttobest1exp",
+        "best2bin",
+        "best2exp",
+    ] = param("best1bin", "mutation/crossover strategy")
     max_iter: int | None = param(1000, "generations (scipy's maxiter)", low=1)
     popsize: int = param(15, "population size multiplier: popsize * n members", low=1)
     tol: float = param(0.01, "relative convergence tolerance on the population's values", low=0)
     atol: float = param(0.0, "absolute convergence tolerance", low=0)
     mutation_low: float = param(
-        0.5, "differential weight F, dithered in [mutation_low, mutation_high]", low=0, high=2, high_open=True)
+        0.5, "differential weight F, dithered in [mutation_low, mutation_high]", low=0, high=2, high_open=True
+    )
     mutation_high: float = param(
-        1.0, "upper end of the dithering range (equal to mutation_low: no dithering)", low=0, high=2, high_open=True)
+        1.0, "upper end of the dithering range (equal to mutation_low: no dithering)", low=0, high=2, high_open=True
+    )
     recombination: float = param(0.7, "crossover probability CR", low=0, high=1)
     init: Literal["latinhypercube", "sobol", "halton", "random"] = param(
-        "latinhypercube", "initial population when the stage starts from nothing")
+        "latinhypercube", "initial population when the stage starts from nothing"
+    )
     polish: bool = param(True, "polish the best member with L-BFGS-B at the end (analytic gradient when there is one)")
     vectorized: bool = param(True, "evaluate each generation as one batch (requires updating='deferred')")
     updating: Literal["immediate", "deferred"] = param("deferred", "when the best member is updated")
@@ -54,10 +68,12 @@ class DEParams(Params):
         super().__post_init__()
         if self.mutation_low > self.mutation_high:
             raise ParameterError(
-                f"DEParams: mutation_low = {self.mutation_low!r} > mutation_high = {self.mutation_high!r}")
+                f"DEParams: mutation_low = {self.mutation_low!r} > mutation_high = {self.mutation_high!r}"
+            )
         if self.vectorized and self.updating == "immediate":
             raise ParameterError(
-                "DEParams: vectorized=True evaluates whole generations, so it needs updating='deferred'")
+                "DEParams: vectorized=True evaluates whole generations, so it needs updating='deferred'"
+            )
 
 
 class DifferentialEvolution(ScipyAlgorithm[DEParams]):
@@ -82,10 +98,20 @@ class DifferentialEvolution(ScipyAlgorithm[DEParams]):
         if not start.empty:
             init = start.population(max(5, p.popsize * obj.ev.n), rng, obj.lower, obj.upper)
         return differential_evolution(
-            obj.columns if p.vectorized else obj.fun, self.bounds(obj), strategy=p.strategy,
-            maxiter=self.cap(obj, stopping, p.max_iter), popsize=p.popsize, tol=p.tol, atol=p.atol,
-            mutation=mutation, recombination=p.recombination, rng=rng, callback=self.iterate(obj),
-            polish=self._polisher(obj) if p.polish else False, init=init, updating=p.updating,
+            obj.columns if p.vectorized else obj.fun,
+            self.bounds(obj),
+            strategy=p.strategy,
+            maxiter=self.cap(obj, stopping, p.max_iter),
+            popsize=p.popsize,
+            tol=p.tol,
+            atol=p.atol,
+            mutation=mutation,
+            recombination=p.recombination,
+            rng=rng,
+            callback=self.iterate(obj),
+            polish=self._polisher(obj) if p.polish else False,
+            init=init,
+            updating=p.updating,
             vectorized=p.vectorized,
         )
 
@@ -115,8 +141,14 @@ class DifferentialEvolution(ScipyAlgorithm[DEParams]):
 class DualAnnealingParams(Params):
     max_iter: int | None = param(1000, "global search iterations (scipy's maxiter)", low=1)
     initial_temp: float = param(5230.0, "initial temperature", low=0.01, high=5e4)
-    restart_temp_ratio: float = param(2e-5, "re-anneal when the temperature falls to initial_temp * ratio",
-                                      low=0, high=1, low_open=True, high_open=True)
+    restart_temp_ratio: float = param(
+        2e-5,
+        "re-anneal when the temperature falls to initial_temp * ratio",
+        low=0,
+        high=1,
+        low_open=True,
+        high_open=True,
+    )
     visit: float = param(2.62, "visiting distribution parameter q_v", low=1, high=3, low_open=True)
     accept: float = param(-5.0, "acceptance distribution parameter q_a", low=-1e4, high=-5)
     no_local_search: bool = param(False, "classic generalised simulated annealing, without local search")
@@ -140,15 +172,27 @@ class DualAnnealing(ScipyAlgorithm[DualAnnealingParams]):
 
         p, n = self.params, obj.ev.n
         # scipy drops its local-search defaults once minimizer_kwargs is given: restate them.
-        local: dict[str, Any] = {"method": "L-BFGS-B", "bounds": list(zip(obj.lower, obj.upper, strict=True)),
-                                 "options": {"maxiter": min(max(6 * n, 100), 1000)}}
+        local: dict[str, Any] = {
+            "method": "L-BFGS-B",
+            "bounds": list(zip(obj.lower, obj.upper, strict=True)),
+            "options": {"maxiter": min(max(6 * n, 100), 1000)},
+        }
         jac = self.separate(obj, p.fd)
         if jac is not None:
             local["jac"] = jac
         return dual_annealing(
-            obj.fun, self.bounds(obj), maxiter=self.cap(obj, stopping, p.max_iter), minimizer_kwargs=local,
-            initial_temp=p.initial_temp, restart_temp_ratio=p.restart_temp_ratio, visit=p.visit,
-            accept=p.accept, maxfun=math.inf, rng=rng, no_local_search=p.no_local_search, x0=start.best(),
+            obj.fun,
+            self.bounds(obj),
+            maxiter=self.cap(obj, stopping, p.max_iter),
+            minimizer_kwargs=local,
+            initial_temp=p.initial_temp,
+            restart_temp_ratio=p.restart_temp_ratio,
+            visit=p.visit,
+            accept=p.accept,
+            maxfun=math.inf,
+            rng=rng,
+            no_local_search=p.no_local_search,
+            x0=start.best(),
         )
 
     def _reason(self, res: Any) -> str:
@@ -189,14 +233,17 @@ class Shgo(ScipyAlgorithm[ShgoParams]):
 
         p = self.params
         # shgo calls its callback only from the local minimiser: those iterations are the marks.
-        local: dict[str, Any] = {"method": p.local, "options": {"ftol": p.local_ftol},
-                                 "callback": self.iterate(obj)}
+        local: dict[str, Any] = {"method": p.local, "options": {"ftol": p.local_ftol}, "callback": self.iterate(obj)}
         jac = self.separate(obj, p.fd)
         if jac is not None:
             local["jac"] = jac
         return shgo(
-            obj.fun, list(zip(obj.lower, obj.upper, strict=True)), n=p.n, iters=stopping.iteration_cap(p.iters),
-            minimizer_kwargs=local, sampling_method=p.sampling_method,
+            obj.fun,
+            list(zip(obj.lower, obj.upper, strict=True)),
+            n=p.n,
+            iters=stopping.iteration_cap(p.iters),
+            minimizer_kwargs=local,
+            sampling_method=p.sampling_method,
             options={"minimize_every_iter": p.minimize_every_iter},
         )
 
@@ -215,8 +262,12 @@ class Shgo(ScipyAlgorithm[ShgoParams]):
 class DirectParams(Params):
     eps: float = param(1e-4, "minimal improvement a potentially optimal rectangle must promise", low=0)
     max_iter: int = param(1000, "iterations (scipy's maxiter; DIRECT sizes work arrays from it too)", low=1)
-    maxfun: int | None = param(None, "DIRECT's own evaluation cap (it sizes its arrays from it); "
-                                     "None: the run's remaining budget, or 1000 n without a budget", low=1)
+    maxfun: int | None = param(
+        None,
+        "DIRECT's own evaluation cap (it sizes its arrays from it); "
+        "None: the run's remaining budget, or 1000 n without a budget",
+        low=1,
+    )
     locally_biased: bool = param(True, "DIRECT-L (Gablonsky) instead of the original DIRECT")
     vol_tol: float = param(1e-16, "stop when the best rectangle's relative volume is below this", low=0, high=1)
     len_tol: float = param(1e-6, "stop when the best rectangle's relative side measure is below this", low=0, high=1)
@@ -237,9 +288,17 @@ class Direct(ScipyAlgorithm[DirectParams]):
 
         p, ev = self.params, obj.ev
         maxfun = p.maxfun or (int(ev.remaining) if math.isfinite(ev.remaining) else 1000 * ev.n)
-        return direct(obj.fun, self.bounds(obj), eps=p.eps, maxfun=maxfun, maxiter=self.cap(obj, stopping, p.max_iter),
-                      locally_biased=p.locally_biased, vol_tol=p.vol_tol, len_tol=p.len_tol,
-                      callback=self.iterate(obj))
+        return direct(
+            obj.fun,
+            self.bounds(obj),
+            eps=p.eps,
+            maxfun=maxfun,
+            maxiter=self.cap(obj, stopping, p.max_iter),
+            locally_biased=p.locally_biased,
+            vol_tol=p.vol_tol,
+            len_tol=p.len_tol,
+            callback=self.iterate(obj),
+        )
 
     def _reason(self, res: Any) -> str:
         return {1: "budget", 2: "max_iter", 3: "target", 4: "xtol", 5: "xtol"}.get(int(res.status), "stalled")
@@ -252,8 +311,9 @@ class BasinhoppingParams(Params):
     T: float = param(1.0, "temperature of the Metropolis acceptance test", low=0)
     stepsize: float = param(0.5, "initial maximum random displacement per coordinate", low=0, low_open=True)
     interval: int = param(50, "iterations between step-size updates", low=1)
-    target_accept_rate: float = param(0.5, "acceptance rate the step-size update aims at", low=0, high=1,
-                                      low_open=True, high_open=True)
+    target_accept_rate: float = param(
+        0.5, "acceptance rate the step-size update aims at", low=0, high=1, low_open=True, high_open=True
+    )
     stepwise_factor: float = param(0.9, "step-size update factor", low=0, high=1, low_open=True, high_open=True)
     niter_success: int | None = param(None, "stop when the best minimum is unchanged for this many iterations", low=1)
     local: LocalMethod = param("L-BFGS-B", "local minimiser after each jump (bounded)")
@@ -284,9 +344,18 @@ class Basinhopping(ScipyAlgorithm[BasinhoppingParams]):
             fun, jac = obj.fun, None
         local = {"method": p.local, "jac": jac, "bounds": self.bounds(obj)}
         return basinhopping(
-            fun, x0, niter=self.cap(obj, stopping, p.max_iter), T=p.T, stepsize=p.stepsize, minimizer_kwargs=local,
-            callback=self.iterate(obj), interval=p.interval, niter_success=p.niter_success, rng=rng,
-            target_accept_rate=p.target_accept_rate, stepwise_factor=p.stepwise_factor,
+            fun,
+            x0,
+            niter=self.cap(obj, stopping, p.max_iter),
+            T=p.T,
+            stepsize=p.stepsize,
+            minimizer_kwargs=local,
+            callback=self.iterate(obj),
+            interval=p.interval,
+            niter_success=p.niter_success,
+            rng=rng,
+            target_accept_rate=p.target_accept_rate,
+            stepwise_factor=p.stepwise_factor,
         )
 
     def _reason(self, res: Any) -> str:

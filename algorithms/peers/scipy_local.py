@@ -58,8 +58,15 @@ class ScipyLocal(ScipyAlgorithm[LP]):
         cap = stopping.iteration_cap(self.params.max_iter)
         if cap is not None:
             options["maxiter"] = cap
-        return minimize(fun, x0, method=self.method, jac=self._jac(jac), bounds=self.bounds(obj),
-                        options=options, callback=self.iterate(obj))
+        return minimize(
+            fun,
+            x0,
+            method=self.method,
+            jac=self._jac(jac),
+            bounds=self.bounds(obj),
+            options=options,
+            callback=self.iterate(obj),
+        )
 
     def _fd(self) -> FdChoice:
         """The finite-difference choice of a gradient-based stage (``uses_gradient = True``)."""
@@ -96,8 +103,13 @@ class Lbfgsb(ScipyLocal[LbfgsbParams]):
 
     def _options(self, obj: Projected, stopping: Stopping) -> dict[str, Any]:
         p = self.params
-        return {"maxcor": p.maxcor, "ftol": p.ftol, "gtol": stopping.gradient_tolerance(p.gtol),
-                "maxls": p.maxls, "maxfun": UNCAPPED}
+        return {
+            "maxcor": p.maxcor,
+            "ftol": p.ftol,
+            "gtol": stopping.gradient_tolerance(p.gtol),
+            "maxls": p.maxls,
+            "maxfun": UNCAPPED,
+        }
 
     def _reason(self, res: Any) -> str:
         msg = message_of(res).upper()
@@ -175,8 +187,7 @@ class NelderMead(ScipyLocal[NelderMeadParams]):
 
     def _options(self, obj: Projected, stopping: Stopping) -> dict[str, Any]:
         p = self.params
-        return {"xatol": p.xatol, "fatol": p.fatol, "adaptive": p.adaptive, "maxfev": np.inf,
-                "maxiter": 200 * obj.ev.n}
+        return {"xatol": p.xatol, "fatol": p.fatol, "adaptive": p.adaptive, "maxfev": np.inf, "maxiter": 200 * obj.ev.n}
 
     def _reason(self, res: Any) -> str:
         return {0: "converged", 1: "budget", 2: "max_iter"}.get(int(res.status), "stalled")
@@ -205,8 +216,12 @@ class TrustConstr(ScipyLocal[TrustConstrParams]):
 
     def _options(self, obj: Projected, stopping: Stopping) -> dict[str, Any]:
         p = self.params
-        return {"gtol": stopping.gradient_tolerance(p.gtol), "xtol": p.xtol, "barrier_tol": p.barrier_tol,
-                "initial_tr_radius": p.initial_tr_radius}
+        return {
+            "gtol": stopping.gradient_tolerance(p.gtol),
+            "xtol": p.xtol,
+            "barrier_tol": p.barrier_tol,
+            "initial_tr_radius": p.initial_tr_radius,
+        }
 
     def _jac(self, jac: Any) -> Any:
         return "2-point" if jac is None else jac

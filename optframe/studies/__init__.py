@@ -16,9 +16,28 @@ from .store import Store, StoreError, StudyChangedError
 from .study import Entry, Study, StudyError, Suite, load_study, parse_study
 
 __all__ = [
-    "Entry", "PluginError", "Report", "RunTask", "RunnerError", "Store", "StoreError", "Study", "StudyChangedError",
-    "StudyError", "StudyRun", "Suite", "execute_run", "expand", "load_plugins", "load_runs", "load_study",
-    "load_traces", "parse_study", "report", "run_study", "summary_table",
+    "Entry",
+    "PluginError",
+    "Report",
+    "RunTask",
+    "RunnerError",
+    "Store",
+    "StoreError",
+    "Study",
+    "StudyChangedError",
+    "StudyError",
+    "StudyRun",
+    "Suite",
+    "execute_run",
+    "expand",
+    "load_plugins",
+    "load_runs",
+    "load_study",
+    "load_traces",
+    "parse_study",
+    "report",
+    "run_study",
+    "summary_table",
 ]
 
 _REPORT_NAMES = ("Report", "load_runs", "load_traces", "report", "summary_table")

@@ -26,11 +26,14 @@ class PairChecks(FieldChecks):
     def check_size(self, algorithms: tuple[Entry, ...], problems: tuple[Entry, ...], reps: int) -> None:
         pairs = sum(a.runs_on(p) for a in algorithms for p in problems)
         if pairs * reps > MAX_RUNS:
-            self.fail("repetitions", f"{pairs} pairs x {reps} repetitions = {pairs * reps} runs is more than "
-                                     f"{MAX_RUNS}: split the study")
+            self.fail(
+                "repetitions",
+                f"{pairs} pairs x {reps} repetitions = {pairs * reps} runs is more than {MAX_RUNS}: split the study",
+            )
 
-    def build(self, algorithms: tuple[Entry, ...], problems: tuple[Entry, ...], stopping: dict[str, Any],
-              start: str) -> dict[str, float | None]:
+    def build(
+        self, algorithms: tuple[Entry, ...], problems: tuple[Entry, ...], stopping: dict[str, Any], start: str
+    ) -> dict[str, float | None]:
         """Build every chain and problem once; check the pairs that cannot run together."""
         from ..chain import Chain
         from ..registry import make_problem
@@ -66,14 +69,20 @@ class PairChecks(FieldChecks):
 
     def check_pair(self, a: Entry, p: Entry, chain: Any, problem: Any, stopping: dict[str, Any], start: str) -> None:
         if "target_gap" in stopping and problem.f_star is None:
-            self.fail(f"{p.key}.spec", f"{p.spec!r} has no known f* (f_star), so stopping.target_gap cannot be used "
-                                       "with it; use stopping.target instead")
+            self.fail(
+                f"{p.key}.spec",
+                f"{p.spec!r} has no known f* (f_star), so stopping.target_gap cannot be used "
+                "with it; use stopping.target instead",
+            )
         if p.x0 is not None:
             return
         first = chain.stages[0]
         if start == "none" and first.needs_finite_bounds and not problem.has_finite_bounds:
-            self.fail(f"{a.key}.spec", f"{a.spec!r} starts with {first.name!r}, which needs finite bounds, but problem "
-                                       f"{p.label!r} has infinite ones; set start = \"uniform\" or bound the problem")
+            self.fail(
+                f"{a.key}.spec",
+                f"{a.spec!r} starts with {first.name!r}, which needs finite bounds, but problem "
+                f'{p.label!r} has infinite ones; set start = "uniform" or bound the problem',
+            )
 
 
 def _why(exc: BaseException) -> str:

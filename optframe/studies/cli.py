@@ -27,8 +27,10 @@ DEFAULT_WIDTH = 120
 def register(subparsers: Any) -> argparse.ArgumentParser:
     """Add ``study`` (with ``run``, ``report``, ``list`` and ``check``) to ``subparsers``."""
     parser: argparse.ArgumentParser = subparsers.add_parser(
-        "study", help="run, report and list benchmarking studies (TOML study files)",
-        description="Benchmarking studies declared in TOML files.")
+        "study",
+        help="run, report and list benchmarking studies (TOML study files)",
+        description="Benchmarking studies declared in TOML files.",
+    )
     sub = parser.add_subparsers(dest="study_command", metavar="SUBCOMMAND")
     _add_run(sub)
     _add_report(sub)
@@ -44,34 +46,62 @@ def _help(parser: argparse.ArgumentParser) -> int:
 
 
 def _add_run(sub: Any) -> None:
-    p = sub.add_parser("run", help="run a study or a suite of studies (resumes: stored runs are skipped), then "
-                                   "print the tables the study file names in report.print",
-                       description="Exit codes: 0 every run succeeded as a run; 3 some runs failed (stored with "
-                                   "their error, counted on stderr); 2 an error (one line); 130 interrupted "
-                                   "(Ctrl-C or SIGTERM; stored runs are kept).")
+    p = sub.add_parser(
+        "run",
+        help="run a study or a suite of studies (resumes: stored runs are skipped), then "
+        "print the tables the study file names in report.print",
+        description="Exit codes: 0 every run succeeded as a run; 3 some runs failed (stored with "
+        "their error, counted on stderr); 2 an error (one line); 130 interrupted "
+        "(Ctrl-C or SIGTERM; stored runs are kept).",
+    )
     p.add_argument("file", help="study file (TOML), or a suite file (include = [...])")
-    p.add_argument("--executor", choices=["serial", "process", "dask"], default="process",
-                   help="where runs execute (default: process)")
+    p.add_argument(
+        "--executor",
+        choices=["serial", "process", "dask"],
+        default="process",
+        help="where runs execute (default: process)",
+    )
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: the number of cores)")
-    p.add_argument("--address", default=None, help="Dask scheduler address, e.g. tcp://10.0.0.5:8786 "
-                                                   "(default: a local cluster on 127.0.0.1)")
+    p.add_argument(
+        "--address",
+        default=None,
+        help="Dask scheduler address, e.g. tcp://10.0.0.5:8786 (default: a local cluster on 127.0.0.1)",
+    )
     p.add_argument("--store", default=None, help="SQLite store (default: results/<study name>.sqlite)")
     p.add_argument("--fresh", action="store_true", help="discard this study's stored runs and start over")
     p.add_argument("--retry-failed", action="store_true", help="run the stored failed runs again")
     bar = p.add_mutually_exclusive_group()
-    bar.add_argument("--progress", dest="progress", action="store_true", default=None,
-                     help="show the progress bar even when stderr is not a terminal")
+    bar.add_argument(
+        "--progress",
+        dest="progress",
+        action="store_true",
+        default=None,
+        help="show the progress bar even when stderr is not a terminal",
+    )
     bar.add_argument("--no-progress", dest="progress", action="store_false", help="hide the progress bar")
-    p.add_argument("--repetitions", type=int, default=None, metavar="N",
-                   help="override the study's repetitions (every study's, for a suite); the default store is "
-                        "then results/<name>-r<N>.sqlite")
+    p.add_argument(
+        "--repetitions",
+        type=int,
+        default=None,
+        metavar="N",
+        help="override the study's repetitions (every study's, for a suite); the default store is "
+        "then results/<name>-r<N>.sqlite",
+    )
     tables = p.add_mutually_exclusive_group()
     tables.add_argument("--report", action="store_true", help="print the whole report (markdown) when done")
-    tables.add_argument("--no-tables", action="store_true", help="print no tables when done (default: the tables "
-                                                                  "the study file names in report.print)")
-    p.add_argument("--width", type=_width, default=DEFAULT_WIDTH, metavar="COLUMNS",
-                   help=f"print tables up to this width; wider ones go to markdown files named in the output "
-                        f"(default: {DEFAULT_WIDTH}; 0: print every table whole)")
+    tables.add_argument(
+        "--no-tables",
+        action="store_true",
+        help="print no tables when done (default: the tables the study file names in report.print)",
+    )
+    p.add_argument(
+        "--width",
+        type=_width,
+        default=DEFAULT_WIDTH,
+        metavar="COLUMNS",
+        help=f"print tables up to this width; wider ones go to markdown files named in the output "
+        f"(default: {DEFAULT_WIDTH}; 0: print every table whole)",
+    )
     p.set_defaults(func=cmd_run)
 
 
@@ -80,17 +110,33 @@ def _add_report(sub: Any) -> None:
     p.add_argument("source", metavar="STORE_OR_FILE", help="a store (.sqlite) or a study file (its default store)")
     p.add_argument("--study", default=None, help="report only this study of the store")
     p.add_argument("--store", default=None, help="store of the study file (default: results/<name>.sqlite)")
-    p.add_argument("--format", choices=["markdown", "csv", "latex", "parquet"], default="markdown",
-                   help="table format (default: markdown on stdout)")
+    p.add_argument(
+        "--format",
+        choices=["markdown", "csv", "latex", "parquet"],
+        default="markdown",
+        help="table format (default: markdown on stdout)",
+    )
     p.add_argument("--output", "-o", default=None, help="write the table to this file (required for parquet)")
     p.add_argument("--plots", default=None, metavar="DIR", help="write PNG plots to DIR")
-    p.add_argument("--coco", default=None, metavar="DIR", help="write the BBOB runs in COCO's data format, one "
-                                                               "folder per algorithm (for python -m cocopp DIR/<alg>)")
-    p.add_argument("--targets", type=_tolerance, nargs="+", default=None,
-                   help="success tolerances on |f - f*| (default: the study's targets)")
-    p.add_argument("--printed", action="store_true",
-                   help="only the tables the study files name in report.print and the summary (what `study run` "
-                        "prints, with every table whole)")
+    p.add_argument(
+        "--coco",
+        default=None,
+        metavar="DIR",
+        help="write the BBOB runs in COCO's data format, one folder per algorithm (for python -m cocopp DIR/<alg>)",
+    )
+    p.add_argument(
+        "--targets",
+        type=_tolerance,
+        nargs="+",
+        default=None,
+        help="success tolerances on |f - f*| (default: the study's targets)",
+    )
+    p.add_argument(
+        "--printed",
+        action="store_true",
+        help="only the tables the study files name in report.print and the summary (what `study run` "
+        "prints, with every table whole)",
+    )
     p.set_defaults(func=cmd_report)
 
 
@@ -162,15 +208,25 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     study = load_study(args.file, repetitions=args.repetitions)
     with _stop_on_sigterm():
-        outcome = run_study(study, executor=args.executor, workers=args.workers, address=args.address,
-                            store=args.store, fresh=args.fresh, retry_failed=args.retry_failed,
-                            progress=args.progress)
+        outcome = run_study(
+            study,
+            executor=args.executor,
+            workers=args.workers,
+            address=args.address,
+            store=args.store,
+            fresh=args.fresh,
+            retry_failed=args.retry_failed,
+            progress=args.progress,
+        )
     print(outcome, file=sys.stderr)
     code = 0
     if outcome.failed_total:
-        print(f"optframe: {outcome.failed_total} of {outcome.total} runs failed ({outcome.failed} in this session); "
-              f"their errors are in the store and the report; --retry-failed runs them again (exit code "
-              f"{EXIT_RUNS_FAILED})", file=sys.stderr)
+        print(
+            f"optframe: {outcome.failed_total} of {outcome.total} runs failed ({outcome.failed} in this session); "
+            f"their errors are in the store and the report; --retry-failed runs them again (exit code "
+            f"{EXIT_RUNS_FAILED})",
+            file=sys.stderr,
+        )
         code = EXIT_RUNS_FAILED
     if args.no_tables:
         return code
@@ -231,17 +287,22 @@ def cmd_list(args: argparse.Namespace) -> int:
         print(f"{args.store}: no studies")
     for s in studies:
         state = "complete" if s["done"] >= s["n_runs"] else "incomplete"
-        print(f"{s['name']}: {s['done']}/{s['n_runs']} runs ({state}), {s['failed']} failed; "
-              f"{len(s['algorithms'])} algorithms x {len(s['problems'])} problems; hash {s['hash'][:12]}; "
-              f"file {s['path']}")
+        print(
+            f"{s['name']}: {s['done']}/{s['n_runs']} runs ({state}), {s['failed']} failed; "
+            f"{len(s['algorithms'])} algorithms x {len(s['problems'])} problems; hash {s['hash'][:12]}; "
+            f"file {s['path']}"
+        )
         for (prob, algo), (n, bad) in counts.get(s["name"], {}).items():
             print(f"    {prob} / {algo}: {n} runs, {bad} failed")
     return 0
 
 
 def _counts(db: Any, study: str) -> dict[tuple[str, str], tuple[int, int]]:
-    rows = db.db.execute("SELECT problem, algorithm, COUNT(*), SUM(error_type IS NOT NULL) FROM runs WHERE study=? "
-                         "GROUP BY problem, algorithm ORDER BY problem, algorithm", (study,)).fetchall()
+    rows = db.db.execute(
+        "SELECT problem, algorithm, COUNT(*), SUM(error_type IS NOT NULL) FROM runs WHERE study=? "
+        "GROUP BY problem, algorithm ORDER BY problem, algorithm",
+        (study,),
+    ).fetchall()
     return {(p, a): (int(n), int(bad or 0)) for p, a, n, bad in rows}
 
 
@@ -250,8 +311,10 @@ def cmd_check(args: argparse.Namespace) -> int:
 
     study = load_study(args.file, repetitions=args.repetitions)
     if isinstance(study, Suite):
-        print(f"{args.file}: suite {study.name!r} is valid: {len(study.studies)} studies, {study.n_runs} runs; "
-              f"store {study.default_store}")
+        print(
+            f"{args.file}: suite {study.name!r} is valid: {len(study.studies)} studies, {study.n_runs} runs; "
+            f"store {study.default_store}"
+        )
         for s in study.studies:
             print(f"  {s.path}: study {s.name!r}: {_shape(s)}")
         return 0

@@ -38,8 +38,10 @@ import pandas as pd
 from .store import KEY
 
 PRECISION = 1e-8  # COCO's final target, written into every .info header
-_HEADER = ("% f evaluations | g evaluations | best noise-free fitness - Fopt ({fopt:.12e}) + sum g_i+ | "
-           "measured fitness | best measured fitness or single-digit g-values")
+_HEADER = (
+    "% f evaluations | g evaluations | best noise-free fitness - Fopt ({fopt:.12e}) + sum g_i+ | "
+    "measured fitness | best measured fitness or single-digit g-values"
+)
 
 
 @cache
@@ -86,8 +88,9 @@ def write_coco(runs: pd.DataFrame, traces: pd.DataFrame, folder: str | Path) -> 
     return written
 
 
-def write_coco_from(source: str | Path, folder: str | Path, *, study: str | None = None,
-                    store: str | Path | None = None) -> dict[str, Path]:
+def write_coco_from(
+    source: str | Path, folder: str | Path, *, study: str | None = None, store: str | Path | None = None
+) -> dict[str, Path]:
     """:func:`write_coco` for the runs in a store or a study file's store (as ``study report`` takes
     them), and :func:`bbob_tables` in ``folder/bbob_tables.md``.
     """
@@ -129,19 +132,30 @@ def bbob_tables(runs: pd.DataFrame, traces: pd.DataFrame, target: float = PRECIS
     ok["hit"] = hits.loc[pd.MultiIndex.from_frame(ok[KEY])].to_numpy()
     ok["group"] = [_group(f) for f in ok["function"]]
     algos = list(dict.fromkeys(ok["algorithm"]))
-    out = [f"Target: f - f_opt <= {target:g}; {ok['problem'].nunique()} problems, "
-           f"{len(ok)} runs ({', '.join(algos)}).", "",
-           "**Solved** (fraction of the group's runs that reached the target):", "",
-           "| group | n | " + " | ".join(algos) + " |", "|---|---:|" + "---:|" * len(algos)]
+    out = [
+        f"Target: f - f_opt <= {target:g}; {ok['problem'].nunique()} problems, {len(ok)} runs ({', '.join(algos)}).",
+        "",
+        "**Solved** (fraction of the group's runs that reached the target):",
+        "",
+        "| group | n | " + " | ".join(algos) + " |",
+        "|---|---:|" + "---:|" * len(algos),
+    ]
     by_group = sorted(ok.groupby(["group", "dim"]), key=lambda kv: (_GROUP_ORDER.index(kv[0][0]), kv[0][1]))
     for (group, dim), g in by_group:
         cells = [f"{g[g['algorithm'] == a]['hit'].notna().mean():.2f}" for a in algos]
         out.append(f"| {group} | {dim} | " + " | ".join(cells) + " |")
-    out += ["", "**ERT** (evaluations; in brackets the runs that reached the target / all runs; best in bold):", "",
-            "| f | n | " + " | ".join(algos) + " |", "|---|---:|" + "---:|" * len(algos)]
+    out += [
+        "",
+        "**ERT** (evaluations; in brackets the runs that reached the target / all runs; best in bold):",
+        "",
+        "| f | n | " + " | ".join(algos) + " |",
+        "|---|---:|" + "---:|" * len(algos),
+    ]
     for (function, dim), g in ok.groupby(["function", "dim"], sort=True):
-        values = {a: ert(g[g["algorithm"] == a]["hit"].to_numpy(float), g[g["algorithm"] == a]["nfev"].to_numpy(float))
-                  for a in algos}
+        values = {
+            a: ert(g[g["algorithm"] == a]["hit"].to_numpy(float), g[g["algorithm"] == a]["nfev"].to_numpy(float))
+            for a in algos
+        }
         best = min(values.values())
         cells = []
         for a in algos:
@@ -164,8 +178,11 @@ def _group(function: int) -> str:
 
 def _write_algorithm(out: Path, label: str, runs: pd.DataFrame, by_run: dict[Any, pd.DataFrame]) -> Path:
     out.mkdir(parents=True, exist_ok=True)
-    fd = runs.assign(coco_f=[t[0] for t in runs["coco_triple"]], coco_d=[t[1] for t in runs["coco_triple"]],
-                     coco_i=[t[2] for t in runs["coco_triple"]])
+    fd = runs.assign(
+        coco_f=[t[0] for t in runs["coco_triple"]],
+        coco_d=[t[1] for t in runs["coco_triple"]],
+        coco_i=[t[2] for t in runs["coco_triple"]],
+    )
     for function, fg in fd.groupby("coco_f", sort=True):
         blocks = []
         (out / f"data_f{function}").mkdir(exist_ok=True)
@@ -188,10 +205,14 @@ def _write_algorithm(out: Path, label: str, runs: pd.DataFrame, by_run: dict[Any
 
 def _info_block(function: int, dim: int, label: str, rel: str, entries: Iterable[str]) -> str:
     alg = label.replace("'", "")
-    head = (f"suite = 'bbob', funcId = {function}, DIM = {dim}, Precision = {PRECISION:.3e}, algId = '{alg}', "
-            f"coco_version = 'optframe', logger = 'bbob', data_format = 'bbob-new2', settings = ''")
-    return f"{head}\n% written by optframe from a study store (evaluations counted by optframe's evaluator)\n" \
-           f"{rel}.dat, {', '.join(entries)}"
+    head = (
+        f"suite = 'bbob', funcId = {function}, DIM = {dim}, Precision = {PRECISION:.3e}, algId = '{alg}', "
+        f"coco_version = 'optframe', logger = 'bbob', data_format = 'bbob-new2', settings = ''"
+    )
+    return (
+        f"{head}\n% written by optframe from a study store (evaluations counted by optframe's evaluator)\n"
+        f"{rel}.dat, {', '.join(entries)}"
+    )
 
 
 def _run_lines(trace: pd.DataFrame | None, nfev: int, f_star: float, dim: int) -> tuple[list[str], list[str], float]:
@@ -276,5 +297,13 @@ def dat_final_counts(path: str | Path) -> list[int]:
     return counts
 
 
-__all__ = ["PRECISION", "bbob_tables", "bbob_triple", "dat_final_counts", "folder_name", "logged_evaluations",
-           "write_coco", "write_coco_from"]
+__all__ = [
+    "PRECISION",
+    "bbob_tables",
+    "bbob_triple",
+    "dat_final_counts",
+    "folder_name",
+    "logged_evaluations",
+    "write_coco",
+    "write_coco_from",
+]

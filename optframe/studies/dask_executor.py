@@ -20,8 +20,9 @@ from .tasks import RunnerError, RunTask, TaskQueue
 from .workers import _CRASHED, WINDOW_PER_WORKER, _init_worker, _mp_context, process_identity
 
 
-def run_dask(tasks: Iterable[RunTask], workers: int, plugins: Sequence[str] = (), address: str | None = None,
-             **_: Any) -> Records:
+def run_dask(
+    tasks: Iterable[RunTask], workers: int, plugins: Sequence[str] = (), address: str | None = None, **_: Any
+) -> Records:
     """Dask distributed: the cluster at ``address``, or a local one on loopback.
 
     Each chunk runs in a child process of its Dask worker (:func:`execute_chunk_isolated`); the
@@ -44,8 +45,14 @@ def _run_dask(distributed: Any, queue: TaskQueue, workers: int, address: str | N
         if address:
             client = distributed.Client(address, timeout="30s")
         else:
-            cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                               host="127.0.0.1", dashboard_address=None, silence_logs=logging.ERROR)
+            cluster = distributed.LocalCluster(
+                n_workers=workers,
+                threads_per_worker=1,
+                processes=True,
+                host="127.0.0.1",
+                dashboard_address=None,
+                silence_logs=logging.ERROR,
+            )
             client = distributed.Client(cluster)
     except (OSError, TimeoutError) as exc:
         if cluster is not None:
@@ -114,8 +121,9 @@ def _child_pool(tasks: Sequence[RunTask]) -> ProcessPoolExecutor:
         ctx = _mp_context()
         me = os.getpid()
         plugins = tuple(dict.fromkeys(p for t in tasks for p in t.plugins))
-        pool = _child["pool"] = ProcessPoolExecutor(1, mp_context=ctx, initializer=_init_worker,
-                                                    initargs=(plugins, ctx.Event(), (me, process_identity(me))))
+        pool = _child["pool"] = ProcessPoolExecutor(
+            1, mp_context=ctx, initializer=_init_worker, initargs=(plugins, ctx.Event(), (me, process_identity(me)))
+        )
     return pool
 
 
@@ -133,8 +141,7 @@ def import_distributed() -> Any:
     return distributed
 
 
-def _drain_dask(client: Any, as_completed: Any, queue: TaskQueue, window: int,
-                suspects: list[RunTask]) -> Records:
+def _drain_dask(client: Any, as_completed: Any, queue: TaskQueue, window: int, suspects: list[RunTask]) -> Records:
     """Keep ``window`` chunks in flight; a chunk whose worker died goes to ``suspects``."""
     from distributed import KilledWorker
 

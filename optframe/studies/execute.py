@@ -48,9 +48,16 @@ def execute_run(task: RunTask) -> RunRecord:
 
     t0 = time.perf_counter()
     rec: RunRecord = {
-        "study": task.study, "algorithm": task.algorithm, "problem": task.problem, "repetition": task.repetition,
-        "algorithm_spec": task.algorithm_spec, "problem_spec": task.problem_spec, "seed": task.seed,
-        "seed_key": list(task.key), "tags": dict(task.tags), "stopping": dict(task.stopping),
+        "study": task.study,
+        "algorithm": task.algorithm,
+        "problem": task.problem,
+        "repetition": task.repetition,
+        "algorithm_spec": task.algorithm_spec,
+        "problem_spec": task.problem_spec,
+        "seed": task.seed,
+        "seed_key": list(task.key),
+        "tags": dict(task.tags),
+        "stopping": dict(task.stopping),
     }
     try:
         load_plugins(task.plugins)
@@ -62,15 +69,20 @@ def execute_run(task: RunTask) -> RunRecord:
         rules = dict(task.stopping)
         if "target_gap" in rules:
             rules["target"] = problem.f_star + rules.pop("target_gap")
-        result = chain.run(problem, x0=x0, seed=make_rng(task.seed, task.key), stopping=Stopping(**rules),
-                           nonfinite=task.nonfinite, success_atol=task.success_atol)
+        result = chain.run(
+            problem,
+            x0=x0,
+            seed=make_rng(task.seed, task.key),
+            stopping=Stopping(**rules),
+            nonfinite=task.nonfinite,
+            success_atol=task.success_atol,
+        )
         _fill(rec, result)
         metrics = getattr(problem, "run_metrics", None)
         if callable(metrics):
             rec["extra"] = _plain(metrics(result.x))
     except Exception as exc:  # a failing run is data, not the end of the study
-        rec.update({"error_type": _qualname(type(exc)), "error_message": str(exc),
-                    "traceback": traceback.format_exc()})
+        rec.update({"error_type": _qualname(type(exc)), "error_message": str(exc), "traceback": traceback.format_exc()})
     rec["wall_time"] = time.perf_counter() - t0
     return rec
 
@@ -89,16 +101,33 @@ def _start(task: RunTask, problem: Any) -> np.ndarray | None:
 
 
 def _fill(rec: RunRecord, result: Any) -> None:
-    rec.update({
-        "x": np.asarray(result.x, dtype=float).tolist(), "fun": float(result.fun), "nfev": int(result.nfev),
-        "njev": int(result.njev), "nit": int(result.nit), "success": _flag(result.success),
-        "stop_reason": result.stop_reason, "message": result.message, "time": float(result.time),
-    })
+    rec.update(
+        {
+            "x": np.asarray(result.x, dtype=float).tolist(),
+            "fun": float(result.fun),
+            "nfev": int(result.nfev),
+            "njev": int(result.njev),
+            "nit": int(result.nit),
+            "success": _flag(result.success),
+            "stop_reason": result.stop_reason,
+            "message": result.message,
+            "time": float(result.time),
+        }
+    )
     stages = result.stages or [result]
-    rec["stages"] = [StageRecord(spec=s.method, fun=float(s.fun), nfev=int(s.nfev), njev=int(s.njev),
-                                 nit=int(s.nit), time=float(s.time), stop_reason=s.stop_reason,
-                                 success=_flag(s.success))
-                     for s in stages]
+    rec["stages"] = [
+        StageRecord(
+            spec=s.method,
+            fun=float(s.fun),
+            nfev=int(s.nfev),
+            njev=int(s.njev),
+            nit=int(s.nit),
+            time=float(s.time),
+            stop_reason=s.stop_reason,
+            success=_flag(s.success),
+        )
+        for s in stages
+    ]
     trace = np.asarray(result.trace, dtype=float).reshape(-1, 2)
     rec["trace_nfev"] = trace[:, 0].astype(np.int64).tolist()
     rec["trace_f"] = trace[:, 1].tolist()
@@ -128,10 +157,20 @@ def _qualname(cls: type) -> str:
 
 def crash_record(task: RunTask, error_type: str, message: str) -> RunRecord:
     """The record of a run whose worker died (it cannot tell its own error)."""
-    return {"study": task.study, "algorithm": task.algorithm, "problem": task.problem, "repetition": task.repetition,
-            "algorithm_spec": task.algorithm_spec, "problem_spec": task.problem_spec, "seed": task.seed,
-            "seed_key": list(task.key), "tags": dict(task.tags), "stopping": dict(task.stopping),
-            "error_type": error_type, "error_message": message}
+    return {
+        "study": task.study,
+        "algorithm": task.algorithm,
+        "problem": task.problem,
+        "repetition": task.repetition,
+        "algorithm_spec": task.algorithm_spec,
+        "problem_spec": task.problem_spec,
+        "seed": task.seed,
+        "seed_key": list(task.key),
+        "tags": dict(task.tags),
+        "stopping": dict(task.stopping),
+        "error_type": error_type,
+        "error_message": message,
+    }
 
 
 def execute_chunk(tasks: Sequence[RunTask]) -> list[RunRecord]:

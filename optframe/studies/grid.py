@@ -18,7 +18,7 @@ class EntryChecks(FieldChecks):
 
     def entries(self, key: str, value: Any) -> tuple[Entry, ...]:
         if value is None:
-            self.fail(key, f"missing: list the {key}, e.g. {key} = [{{ label = \"...\", spec = \"...\" }}]")
+            self.fail(key, f'missing: list the {key}, e.g. {key} = [{{ label = "...", spec = "..." }}]')
             return ()
         if not isinstance(value, list) or not value:
             self.fail(key, f"{value!r} must be a non-empty list of {{label, spec}} tables or spec strings")
@@ -29,8 +29,10 @@ class EntryChecks(FieldChecks):
         labels: dict[str, str] = {}
         for e in out:
             if e.label in labels:
-                self.fail(f"{e.key}.label", f"{e.label!r} is used twice (also by {labels[e.label]}); labels name runs "
-                                            "and must be unique")
+                self.fail(
+                    f"{e.key}.label",
+                    f"{e.label!r} is used twice (also by {labels[e.label]}); labels name runs and must be unique",
+                )
             labels.setdefault(e.label, e.key)
         return tuple(out)
 
@@ -75,8 +77,9 @@ class EntryChecks(FieldChecks):
                 if not isinstance(v, (str, int, float, bool)):
                     self.fail(f"{where}.tags.{t}", f"{v!r} must be a string, number or boolean")
             entry_stopping = self.stopping(f"{where}.stopping", expanded["stopping"])
-            out.append(Entry(expanded["label"], expanded["spec"], entry_stopping, all_tags, where, x0,
-                             expanded["problems"]))
+            out.append(
+                Entry(expanded["label"], expanded["spec"], entry_stopping, all_tags, where, x0, expanded["problems"])
+            )
         return out
 
     def suite_entry(self, key: str, item: dict[str, Any]) -> dict[str, Any] | None:
@@ -93,8 +96,11 @@ class EntryChecks(FieldChecks):
         where = f"{key}.suite"
         suite = item["suite"]
         if not isinstance(suite, dict):
-            self.fail(where, f"{suite!r} must be a table, e.g. suite = {{ name = \"bbob\", functions = \"1-24\", "
-                             "dimensions = [2, 5], instances = \"1-5\" }")
+            self.fail(
+                where,
+                f'{suite!r} must be a table, e.g. suite = {{ name = "bbob", functions = "1-24", '
+                'dimensions = [2, 5], instances = "1-5" }',
+            )
             return None
         for k in suite:
             if k not in SUITE_KEYS_ENTRY:
@@ -104,7 +110,7 @@ class EntryChecks(FieldChecks):
             return None
         name = suite.get("name")
         if not isinstance(name, str) or not _NAME.match(name):
-            self.fail(f"{where}.name", f"{name!r} must be a problem family name, e.g. \"bbob\"")
+            self.fail(f"{where}.name", f'{name!r} must be a problem family name, e.g. "bbob"')
             return None
         axes = [self.id_list(f"{where}.{k}", suite.get(k), k[:-1]) for k in ("functions", "instances")]
         dims = self.dimensions(f"{where}.dimensions", suite.get("dimensions"))
@@ -113,11 +119,16 @@ class EntryChecks(FieldChecks):
             return None
         functions: list[Any] = ids
         if name in SUITE_GROUPS:  # the group travels with the function, as a tag
-            functions = [{"function": f, "group": next((g for a, b, g in SUITE_GROUPS[name] if a <= f <= b), "other")}
-                         for f in functions]
-        return {**item, "spec": f"{name}:f{{function}}(n={{n}}, instance={{instance}})",
-                "label": item.get("label", f"{name}-f{{function}}-{{n}}d-i{{instance}}"),
-                "grid": {"function": functions, "n": dims, "instance": instances}}
+            functions = [
+                {"function": f, "group": next((g for a, b, g in SUITE_GROUPS[name] if a <= f <= b), "other")}
+                for f in functions
+            ]
+        return {
+            **item,
+            "spec": f"{name}:f{{function}}(n={{n}}, instance={{instance}})",
+            "label": item.get("label", f"{name}-f{{function}}-{{n}}d-i{{instance}}"),
+            "grid": {"function": functions, "n": dims, "instance": instances},
+        }
 
     def id_list(self, key: str, value: Any, what: str) -> list[int] | None:
         """Positive integers from a list (of integers and ``"a-b"`` ranges) or one range string."""
@@ -131,7 +142,7 @@ class EntryChecks(FieldChecks):
             elif isinstance(v, int) and not isinstance(v, bool) and v >= 1:
                 out.append(v)
             else:
-                self.fail(key, f"{v!r}: each {what} must be a positive integer or a range \"a-b\" (a <= b)")
+                self.fail(key, f'{v!r}: each {what} must be a positive integer or a range "a-b" (a <= b)')
                 return None
         if not out or len(set(out)) != len(out):
             self.fail(key, f"{value!r} must name each {what} once (and at least one)")
@@ -142,11 +153,17 @@ class EntryChecks(FieldChecks):
         if isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
             if all(isinstance(v.get("n"), int) and v["n"] >= 1 for v in value) and len({tuple(v) for v in value}) == 1:
                 return [dict(v) for v in value]
-        elif isinstance(value, list) and value and all(isinstance(v, int) and not isinstance(v, bool) and v >= 1
-                                                        for v in value):
+        elif (
+            isinstance(value, list)
+            and value
+            and all(isinstance(v, int) and not isinstance(v, bool) and v >= 1 for v in value)
+        ):
             return [{"n": v} for v in value]
-        self.fail(key, f"{value!r} must be a list of dimensions, e.g. [2, 5, 10], or of tables that all set n "
-                       "and the same names, e.g. [{ n = 2, max_evals = 2000 }, { n = 5, max_evals = 5000 }]")
+        self.fail(
+            key,
+            f"{value!r} must be a list of dimensions, e.g. [2, 5, 10], or of tables that all set n "
+            "and the same names, e.g. [{ n = 2, max_evals = 2000 }, { n = 5, max_evals = 5000 }]",
+        )
         return None
 
     def only(self, key: str, value: Any) -> tuple[str, ...] | None:
@@ -168,8 +185,10 @@ class EntryChecks(FieldChecks):
             return None
         population = isinstance(value, list) and bool(value) and all(isinstance(v, list) for v in value)
         rows = value if population else [value]
-        ok = all(isinstance(r, list) and r and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in r)
-                 for r in rows)
+        ok = all(
+            isinstance(r, list) and r and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in r)
+            for r in rows
+        )
         if not ok or len({len(r) for r in rows}) != 1:
             self.fail(key, f"{value!r} must be a point (a list of numbers) or a population (a list of such lists)")
             return None
@@ -184,9 +203,12 @@ class EntryChecks(FieldChecks):
                 self.fail(key, "every point of a grid list must set the same names")
             return [dict(v) for v in value]
         if not isinstance(value, dict) or not all(isinstance(v, list) and v for v in value.values()):
-            self.fail(key, f"{value!r} must be a table of non-empty lists (every combination), e.g. grid = "
-                           "{ step = [0.1, 0.5] }, or a list of tables (those points), e.g. grid = "
-                           "[{ k = 1, tol = 0.1 }, { k = 2, tol = 0.01 }]")
+            self.fail(
+                key,
+                f"{value!r} must be a table of non-empty lists (every combination), e.g. grid = "
+                "{ step = [0.1, 0.5] }, or a list of tables (those points), e.g. grid = "
+                "[{ k = 1, tol = 0.1 }, { k = 2, tol = 0.01 }]",
+            )
             return [{}]
         axes: list[list[dict[str, Any]]] = []
         names: dict[str, str] = {}
@@ -223,8 +245,11 @@ class EntryChecks(FieldChecks):
             try:
                 return text.format_map(values)
             except (KeyError, IndexError, ValueError) as exc:
-                self.fail(f"{where}.{key}", f"{text!r}: bad placeholder {exc} (grid names: "
-                                            f"{', '.join(values) or 'none'}; write {{{{ and }}}} for braces)")
+                self.fail(
+                    f"{where}.{key}",
+                    f"{text!r}: bad placeholder {exc} (grid names: "
+                    f"{', '.join(values) or 'none'}; write {{{{ and }}}} for braces)",
+                )
                 bad = True
                 return None
 

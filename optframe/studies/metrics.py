@@ -43,8 +43,12 @@ def ert(evals_to_hit: np.ndarray, nfev: np.ndarray) -> float:
     return float(np.where(hit, evals_to_hit, nfev).sum() / hit.sum())
 
 
-def summary_table(runs: pd.DataFrame, traces: pd.DataFrame, targets: Sequence[float],
-                  order: dict[str, tuple[list[str], list[str]]] | None = None) -> pd.DataFrame:
+def summary_table(
+    runs: pd.DataFrame,
+    traces: pd.DataFrame,
+    targets: Sequence[float],
+    order: dict[str, tuple[list[str], list[str]]] | None = None,
+) -> pd.DataFrame:
     """One row per (study, problem, algorithm); columns described in the module docstring."""
     hits = first_hits(runs, traces, targets)
     rows = []
@@ -57,16 +61,31 @@ def summary_table(runs: pd.DataFrame, traces: pd.DataFrame, targets: Sequence[fl
 
 
 def _columns(targets: Sequence[float]) -> list[str]:
-    return (["runs", "failed", "success", *[f"succ {t:g}" for t in targets], *[f"ERT {t:g}" for t in targets],
-             "f best", "f mean", "f median", "f std", "nfev", "njev", "time"])
+    return [
+        "runs",
+        "failed",
+        "success",
+        *[f"succ {t:g}" for t in targets],
+        *[f"ERT {t:g}" for t in targets],
+        "f best",
+        "f mean",
+        "f median",
+        "f std",
+        "nfev",
+        "njev",
+        "time",
+    ]
 
 
 def _row(group: pd.DataFrame, hits: pd.DataFrame, targets: Sequence[float]) -> dict[str, Any]:
     ok = group[~group["failed"]]
     fun, nfev = ok["fun"].to_numpy(float), ok["nfev"].to_numpy(float)
     known = ok["f_star"].notna().all() and len(ok) > 0
-    row: dict[str, Any] = {"runs": len(group), "failed": int(group["failed"].sum()),
-                           "success": ok["success"].astype(float).mean() if len(ok) else np.nan}
+    row: dict[str, Any] = {
+        "runs": len(group),
+        "failed": int(group["failed"].sum()),
+        "success": ok["success"].astype(float).mean() if len(ok) else np.nan,
+    }
     run_hits = hits.loc[pd.MultiIndex.from_frame(ok[KEY])] if len(ok) else hits.iloc[:0]
     for t in targets:
         if not known:
@@ -77,8 +96,12 @@ def _row(group: pd.DataFrame, hits: pd.DataFrame, targets: Sequence[float]) -> d
         h = np.where(reached & np.isnan(h), nfev, h)  # reached but no trace row: count all evaluations
         row[f"succ {t:g}"] = float(reached.mean())
         row[f"ERT {t:g}"] = ert(np.where(reached, h, np.nan), nfev)
-    stats: dict[str, Callable[[Any], Any]] = {"f best": np.min, "f mean": np.mean, "f median": np.median,
-                                              "f std": lambda v: np.std(v, ddof=1)}
+    stats: dict[str, Callable[[Any], Any]] = {
+        "f best": np.min,
+        "f mean": np.mean,
+        "f median": np.median,
+        "f std": lambda v: np.std(v, ddof=1),
+    }
     for name, fn in stats.items():
         row[name] = float(fn(fun)) if len(fun) > (name == "f std") else np.nan
     for name in ("nfev", "njev", "time"):
@@ -90,8 +113,12 @@ def in_study_order(table: pd.DataFrame, order: dict[str, tuple[list[str], list[s
     """Rows in the study file's order (problems, then algorithms), not alphabetically."""
     if table.empty:
         return table
-    rank = {(study, kind, label): i for study, (algos, probs) in order.items()
-            for kind, labels in (("a", algos), ("p", probs)) for i, label in enumerate(labels)}
+    rank = {
+        (study, kind, label): i
+        for study, (algos, probs) in order.items()
+        for kind, labels in (("a", algos), ("p", probs))
+        for i, label in enumerate(labels)
+    }
     p = [rank.get((s, "p", x), len(rank)) for s, x in zip(table["study"], table["problem"], strict=True)]
     a = [rank.get((s, "a", x), len(rank)) for s, x in zip(table["study"], table["algorithm"], strict=True)]
     table = table.assign(_p=p, _a=a).sort_values(["study", "_p", "_a"], kind="stable")

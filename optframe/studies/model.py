@@ -16,15 +16,36 @@ from typing import Any
 from ..errors import OptframeError
 from .table_spec import ReportSpec
 
-TOP_KEYS = ("name", "description", "seed", "repetitions", "targets", "plugins", "start", "start_points",
-            "success_atol", "nonfinite", "stopping", "algorithms", "problems", "report")
+TOP_KEYS = (
+    "name",
+    "description",
+    "seed",
+    "repetitions",
+    "targets",
+    "plugins",
+    "start",
+    "start_points",
+    "success_atol",
+    "nonfinite",
+    "stopping",
+    "algorithms",
+    "problems",
+    "report",
+)
 SUITE_KEYS = ("name", "description", "include", "report")
 ENTRY_KEYS = ("label", "spec", "stopping", "tags", "grid", "x0", "problems", "suite")
 SUITE_KEYS_ENTRY = ("name", "functions", "dimensions", "instances")
 #: COCO's function groups of the suites that have them (Hansen et al. 2009, BBOB noiseless
 #: functions definitions): a suite entry tags each run with its function's group.
-SUITE_GROUPS = {"bbob": ((1, 5, "separable"), (6, 9, "moderate"), (10, 14, "ill-conditioned"),
-                         (15, 19, "multimodal"), (20, 24, "weakly-structured"))}
+SUITE_GROUPS = {
+    "bbob": (
+        (1, 5, "separable"),
+        (6, 9, "moderate"),
+        (10, 14, "ill-conditioned"),
+        (15, 19, "multimodal"),
+        (20, 24, "weakly-structured"),
+    )
+}
 STOPPING_KEYS = ("max_evals", "max_iter", "gtol", "target", "target_gap", "max_time")
 DEFAULT_TARGETS = (1e-1, 1e-3, 1e-6)
 #: Size limits: far above any real study, far below what exhausts a machine (a study's runs are

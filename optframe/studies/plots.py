@@ -67,8 +67,9 @@ def _figure(n_panels: int = 1, width: float = 4.8, height: float = 3.6) -> tuple
     return fig, axes
 
 
-def write_plots(runs: pd.DataFrame, traces: pd.DataFrame, targets: dict[str, tuple[float, ...]],
-                folder: Path) -> list[Path]:
+def write_plots(
+    runs: pd.DataFrame, traces: pd.DataFrame, targets: dict[str, tuple[float, ...]], folder: Path
+) -> list[Path]:
     """Every applicable plot of every study in ``runs``; returns the files written."""
     folder.mkdir(parents=True, exist_ok=True)
     written = []
@@ -79,8 +80,11 @@ def write_plots(runs: pd.DataFrame, traces: pd.DataFrame, targets: dict[str, tup
             continue
         safe = re.sub(r"[^\w.\-]+", "_", study)
         draws: tuple[tuple[str, Callable[[Path], bool]], ...] = (
-            ("convergence", partial(plot_convergence, r, tr)), ("ecdf", partial(plot_ecdf, r, tr, t)),
-            ("precision_time", partial(plot_precision_time, r)), ("step_sizes", partial(plot_step_sizes, r, tr)))
+            ("convergence", partial(plot_convergence, r, tr)),
+            ("ecdf", partial(plot_ecdf, r, tr, t)),
+            ("precision_time", partial(plot_precision_time, r)),
+            ("step_sizes", partial(plot_step_sizes, r, tr)),
+        )
         for name, draw in draws:
             if name == "convergence" and r["problem"].nunique() > _MAX_PANELS:
                 continue  # a suite's hundreds of problems: the ECDFs summarise them instead
@@ -94,8 +98,9 @@ def write_plots(runs: pd.DataFrame, traces: pd.DataFrame, targets: dict[str, tup
 # ---------------------------------------------------------------------- curves
 def _curves(runs: pd.DataFrame, traces: pd.DataFrame, grid: np.ndarray, ref: float) -> np.ndarray:
     """Best-so-far ``f - ref`` at each grid budget, one row per run (NaN before its first evaluation)."""
-    traces = traces[traces["problem"].isin(runs["problem"].unique())
-                    & traces["algorithm"].isin(runs["algorithm"].unique())]
+    traces = traces[
+        traces["problem"].isin(runs["problem"].unique()) & traces["algorithm"].isin(runs["algorithm"].unique())
+    ]
     by_run = {k: g for k, g in traces.groupby(KEY, sort=False)}
     out = np.full((len(runs), grid.size), np.nan)
     for i, row in enumerate(runs[KEY].itertuples(index=False, name=None)):
@@ -145,7 +150,7 @@ def plot_convergence(runs: pd.DataFrame, traces: pd.DataFrame, path: Path) -> bo
         grid, ref = _grid(sub), _reference(sub)
         for algo, g in sub.groupby("algorithm", sort=False):
             med, lo, hi = _band(_curves(g, traces, grid, ref))
-            line, = ax.step(grid, med, where="post", label=f"{algo} ({len(g)})", **styles[algo])
+            (line,) = ax.step(grid, med, where="post", label=f"{algo} ({len(g)})", **styles[algo])
             ax.fill_between(grid, lo, hi, step="post", alpha=0.2, color=line.get_color(), linewidth=0)
         ax.set(xscale="log", yscale="log", title=prob, xlabel="function evaluations", ylabel=_ylabel(sub))
         ax.legend(fontsize="small")
@@ -166,8 +171,14 @@ def plot_ecdf(runs: pd.DataFrame, traces: pd.DataFrame, targets: Sequence[float]
     return True
 
 
-def _draw_ecdf(ax: Any, known: pd.DataFrame, traces: pd.DataFrame, targets: Sequence[float], title: str,
-               styles: dict[str, dict[str, str]] | None = None) -> None:
+def _draw_ecdf(
+    ax: Any,
+    known: pd.DataFrame,
+    traces: pd.DataFrame,
+    targets: Sequence[float],
+    title: str,
+    styles: dict[str, dict[str, str]] | None = None,
+) -> None:
     """One runtime-ECDF panel: a curve per algorithm over the (problem, target) pairs of ``known``."""
     if known.empty:
         ax.text(0.5, 0.5, "no problem has a known f*", ha="center", transform=ax.transAxes)
@@ -182,16 +193,22 @@ def _draw_ecdf(ax: Any, known: pd.DataFrame, traces: pd.DataFrame, targets: Sequ
         xf, yf = x[finite], y[finite]
         top = yf[-1] if xf.size else 0.0
         start, end = (min(0.5, float(xf[0])), max(budget, float(xf[-1]))) if xf.size else (0.5, budget)
-        line, = ax.step(np.r_[start, xf, end], np.r_[0.0, yf, top], where="post", label=algo, **style)
+        (line,) = ax.step(np.r_[start, xf, end], np.r_[0.0, yf, top], where="post", label=algo, **style)
         reached = np.searchsorted(xf, budget, side="right")  # COCO's mark: the curve at the largest budget
         ax.plot([budget], [yf[reached - 1] if reached else 0.0], "x", color=line.get_color())
-    ax.set(xscale="log", ylim=(-0.02, 1.02), xlabel="function evaluations / dimension",
-           ylabel="fraction of (problem, target) pairs", title=title)
+    ax.set(
+        xscale="log",
+        ylim=(-0.02, 1.02),
+        xlabel="function evaluations / dimension",
+        ylabel="fraction of (problem, target) pairs",
+        title=title,
+    )
     ax.grid(alpha=0.3)
 
 
-def plot_ecdf_groups(runs: pd.DataFrame, traces: pd.DataFrame, targets: Sequence[float], folder: Path,
-                     stem: str) -> list[Path]:
+def plot_ecdf_groups(
+    runs: pd.DataFrame, traces: pd.DataFrame, targets: Sequence[float], folder: Path, stem: str
+) -> list[Path]:
     """COCO's ECDF views of a suite study: one figure per dimension (``<stem>_ecdf_<n>d.png``),
     one panel for all functions and one per function group (the runs' ``group`` tag, which a
     ``suite`` problem entry sets: COCO's five BBOB groups). Nothing when no run has a group.
@@ -211,8 +228,10 @@ def plot_ecdf_groups(runs: pd.DataFrame, traces: pd.DataFrame, targets: Sequence
             sub = ng[ng["group"] == group]
             _draw_ecdf(ax, sub, traces, targets, f"n = {n}: {group} ({sub['problem'].nunique()} problems)", styles)
         axes[0].legend(fontsize="x-small", loc="upper left")
-        fig.suptitle(f"Runtime ECDF per function group, n = {n}, targets |f - f*| <= "
-                     f"{', '.join(f'{t:g}' for t in targets)}", fontsize="medium")
+        fig.suptitle(
+            f"Runtime ECDF per function group, n = {n}, targets |f - f*| <= {', '.join(f'{t:g}' for t in targets)}",
+            fontsize="medium",
+        )
         path = folder / f"{stem}_ecdf_{n}d.png"
         fig.savefig(path, dpi=90)
         written.append(path)
@@ -222,8 +241,9 @@ def plot_ecdf_groups(runs: pd.DataFrame, traces: pd.DataFrame, targets: Sequence
 _RESTART_SAMPLES = 100  # simulated runtimes per (problem, target) pair, as COCO draws them
 
 
-def simulated_runtimes(hits: np.ndarray, totals: np.ndarray, rng: np.random.Generator,
-                       samples: int = _RESTART_SAMPLES) -> np.ndarray:
+def simulated_runtimes(
+    hits: np.ndarray, totals: np.ndarray, rng: np.random.Generator, samples: int = _RESTART_SAMPLES
+) -> np.ndarray:
     """COCO's simulated restarts: runtimes of an algorithm restarted until it reaches a target.
 
     ``hits`` are the runs' evaluations at their first hit (NaN: never), ``totals`` their
@@ -283,8 +303,12 @@ def plot_precision_time(runs: pd.DataFrame, path: Path) -> bool:
         ax_t.plot(s.index, s["time"], "o-", label=algo)
         ax_s.plot(s.index, s["reached"], "o-", label=algo)
     ax_t.set(yscale="log", xlabel="k (tolerance 10^-k)", ylabel="mean time per run (s)", title="Time against precision")
-    ax_s.set(ylim=(-0.02, 1.02), xlabel="k (tolerance 10^-k)", ylabel="fraction of runs within tolerance",
-             title="Success against precision")
+    ax_s.set(
+        ylim=(-0.02, 1.02),
+        xlabel="k (tolerance 10^-k)",
+        ylabel="fraction of runs within tolerance",
+        title="Success against precision",
+    )
     for ax in (ax_t, ax_s):
         ax.set_xticks(sorted(r["k"].unique()))
         ax.grid(alpha=0.3)
@@ -314,12 +338,14 @@ def last_stage_steps(runs: pd.DataFrame, traces: pd.DataFrame) -> tuple[pd.DataF
     steps: what those stages found before the last one started). A run's ``nfev`` becomes the
     last stage's step count.
     """
+
     def before_last(stages: Any) -> int:
         return int(sum(s.get("nfev", 0) for s in stages[:-1])) if isinstance(stages, list) and stages else 0
 
     offset = runs.set_index(KEY)["stages"].map(before_last) + 1
-    shifted = traces.assign(nfev=traces["nfev"].to_numpy(float)
-                            - offset.reindex(pd.MultiIndex.from_frame(traces[KEY])).to_numpy(float))
+    shifted = traces.assign(
+        nfev=traces["nfev"].to_numpy(float) - offset.reindex(pd.MultiIndex.from_frame(traces[KEY])).to_numpy(float)
+    )
     steps = runs["nfev"].to_numpy(float) - offset.to_numpy(float)
     return runs.assign(nfev=np.maximum(steps, 1.0)), shifted.dropna(subset=["nfev"])
 
@@ -346,5 +372,12 @@ def plot_step_sizes(runs: pd.DataFrame, traces: pd.DataFrame, path: Path) -> boo
     return True
 
 
-__all__ = ["GROUP", "plot_convergence", "plot_ecdf", "plot_precision_time", "plot_step_sizes", "simulated_runtimes",
-           "write_plots"]
+__all__ = [
+    "GROUP",
+    "plot_convergence",
+    "plot_ecdf",
+    "plot_precision_time",
+    "plot_step_sizes",
+    "simulated_runtimes",
+    "write_plots",
+]

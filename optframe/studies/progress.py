@@ -17,8 +17,9 @@ class Progress:
         if enabled:
             from tqdm import tqdm
 
-            self.bar = tqdm(total=total, initial=done, unit="run", desc="runs", dynamic_ncols=True,
-                            file=sys.stderr, smoothing=0.05)
+            self.bar = tqdm(
+                total=total, initial=done, unit="run", desc="runs", dynamic_ncols=True, file=sys.stderr, smoothing=0.05
+            )
             self.bar.set_postfix(failed=failed, refresh=False)
 
     def update(self, failed: bool) -> None:

@@ -14,15 +14,42 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-BASE_FIELDS = ("study", "problem", "algorithm", "repetition", "algorithm_spec", "problem_spec", "n", "fun",
-               "f_star", "gap", "nfev", "njev", "nit", "success", "stop_reason", "message", "time", "wall_time",
-               "failed", "error_type", "tolerance", "within_tolerance")
+BASE_FIELDS = (
+    "study",
+    "problem",
+    "algorithm",
+    "repetition",
+    "algorithm_spec",
+    "problem_spec",
+    "n",
+    "fun",
+    "f_star",
+    "gap",
+    "nfev",
+    "njev",
+    "nit",
+    "success",
+    "stop_reason",
+    "message",
+    "time",
+    "wall_time",
+    "failed",
+    "error_type",
+    "tolerance",
+    "within_tolerance",
+)
 STAGE_ATTRS = ("spec", "fun", "nfev", "njev", "nit", "time", "stop_reason", "success")
 PREFIXES = ("extra", "tags", "stopping")
 AGGREGATIONS = ("count", "mean", "median", "min", "max", "std", "sum", "rate", "frac", "first", "counts")
 _OPS = ("<=", ">=", "==", "!=", "<", ">")  # two-character operators first: "<=" is no "<"
-_OPERATORS: dict[str, Callable[[Any, Any], Any]] = {"<": operator.lt, "<=": operator.le, ">": operator.gt,
-                                                    ">=": operator.ge, "==": operator.eq, "!=": operator.ne}
+_OPERATORS: dict[str, Callable[[Any, Any], Any]] = {
+    "<": operator.lt,
+    "<=": operator.le,
+    ">": operator.gt,
+    ">=": operator.ge,
+    "==": operator.eq,
+    "!=": operator.ne,
+}
 _STAGE = re.compile(r"stages\[(-?\d+)\]\.(\w+)\Z")
 _DOTTED = re.compile(r"(\w+)\.([\w\-]+)\Z")
 _COLUMN = re.compile(r"\s*(\w+)\s*\((.*)\)\s*\Z", re.S)
@@ -86,8 +113,10 @@ def parse_field(text: str) -> Field:
     m = _DOTTED.match(t)
     if m and m.group(1) in PREFIXES:
         return Field(t, m.group(1), m.group(2))
-    raise TableSpecError(f"unknown field {t!r}: use one of {', '.join(BASE_FIELDS)}, "
-                         f"stages[i].<{'|'.join(STAGE_ATTRS)}>, or extra.<key>, tags.<key>, stopping.<key>")
+    raise TableSpecError(
+        f"unknown field {t!r}: use one of {', '.join(BASE_FIELDS)}, "
+        f"stages[i].<{'|'.join(STAGE_ATTRS)}>, or extra.<key>, tags.<key>, stopping.<key>"
+    )
 
 
 def _literal(text: str) -> Any:
@@ -123,7 +152,7 @@ def _field_or_literal(text: str) -> Any:
 
 def parse_condition(text: str) -> Condition:
     if not isinstance(text, str):
-        raise TableSpecError(f"{text!r} must be a string such as \"success\" or \"gap <= 1e-6\"")
+        raise TableSpecError(f'{text!r} must be a string such as "success" or "gap <= 1e-6"')
     for op in _OPS:
         if op in text:
             left, right = text.split(op, 1)
@@ -138,10 +167,10 @@ def parse_condition(text: str) -> Condition:
 
 def parse_column(label: str, text: Any) -> Column:
     if not isinstance(text, str):
-        raise TableSpecError(f"{text!r} must be a string such as \"mean(fun)\"")
+        raise TableSpecError(f'{text!r} must be a string such as "mean(fun)"')
     m = _COLUMN.match(text)
     if not m:
-        raise TableSpecError(f"{text!r} is not aggregation(field), e.g. \"mean(fun)\" or \"frac(gap <= 1e-6)\"")
+        raise TableSpecError(f'{text!r} is not aggregation(field), e.g. "mean(fun)" or "frac(gap <= 1e-6)"')
     agg = m.group(1)
     if agg not in AGGREGATIONS:
         raise TableSpecError(f"{text!r}: unknown aggregation {agg!r} (one of {', '.join(AGGREGATIONS)})")
@@ -165,22 +194,31 @@ def field_values(runs: Any, f: Field) -> Any:
         if f.name == "gap":
             return (runs["fun"] - runs["f_star"]).abs()
         if f.name == "tolerance":
-            return pd.Series([_tolerance(t, s) for t, s in zip(runs["tags"], runs["stopping"], strict=True)],
-                             index=runs.index)
+            return pd.Series(
+                [_tolerance(t, s) for t, s in zip(runs["tags"], runs["stopping"], strict=True)], index=runs.index
+            )
         if f.name == "within_tolerance":
             tol = field_values(runs, Field("tolerance", "base", "tolerance"))
             gap = (runs["fun"] - runs["f_star"]).abs()
-            return pd.Series([bool(g <= t) if not (math.isnan(t) or math.isnan(g)) else None
-                              for g, t in zip(gap, tol, strict=True)], index=runs.index, dtype=object)
+            return pd.Series(
+                [bool(g <= t) if not (math.isnan(t) or math.isnan(g)) else None for g, t in zip(gap, tol, strict=True)],
+                index=runs.index,
+                dtype=object,
+            )
         if f.name in ("success", "failed"):
-            return pd.Series([None if v is None or (isinstance(v, float) and math.isnan(v)) else bool(v)
-                              for v in runs[f.name]], index=runs.index, dtype=object)
+            return pd.Series(
+                [None if v is None or (isinstance(v, float) and math.isnan(v)) else bool(v) for v in runs[f.name]],
+                index=runs.index,
+                dtype=object,
+            )
         return runs[f.name]
     if f.kind == "stage":
+
         def stage(stages: Any) -> Any:
             if not stages or not -len(stages) <= f.index < len(stages):
                 return None
             return stages[f.index].get(f.name)
+
         return pd.Series([stage(s) for s in runs["stages"]], index=runs.index, dtype=object)
     return pd.Series([(d or {}).get(f.name) for d in runs[f.kind]], index=runs.index, dtype=object)
 
@@ -204,6 +242,7 @@ def condition_values(runs: Any, cond: Condition) -> Any:
             return bool(fn(v, w))
         except TypeError:
             return None
+
     return pd.Series([one(v, w) for v, w in zip(values, others, strict=True)], index=runs.index, dtype=object)
 
 
@@ -236,7 +275,13 @@ def aggregate(values: Sequence[Any], agg: str) -> Any:
         raise TableSpecError(f"{agg} needs numbers, got {present[:3]!r}") from None
     if arr.size == 0 or (agg == "std" and arr.size < 2):
         return math.nan
-    aggregations: dict[str, Callable[[Any], Any]] = {"mean": np.mean, "median": np.median, "min": np.min,
-                                                     "max": np.max, "sum": np.sum, "std": lambda a: np.std(a, ddof=1)}
+    aggregations: dict[str, Callable[[Any], Any]] = {
+        "mean": np.mean,
+        "median": np.median,
+        "min": np.min,
+        "max": np.max,
+        "sum": np.sum,
+        "std": lambda a: np.std(a, ddof=1),
+    }
     fn = aggregations[agg]
     return float(fn(arr))

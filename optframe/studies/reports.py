@@ -164,7 +164,7 @@ class Report:
         self.wide_files.append(path)
         heading = text.splitlines()[0]
         if len(heading) > width:
-            heading = heading[:width - 3] + "..."
+            heading = heading[: width - 3] + "..."
         return f"{heading}\n\n({widest} columns wide, written to {_short(path)})\n"
 
     def summary_text(self, width: int | None = None) -> str:
@@ -185,7 +185,7 @@ class Report:
         if not lines:
             return ""
         if width is not None:
-            lines = [line if len(line) <= width else line[:width - 3] + "..." for line in lines]
+            lines = [line if len(line) <= width else line[: width - 3] + "..." for line in lines]
         return "\n".join(["## Summary", "", *lines]) + "\n"
 
     def to_markdown(self) -> str:
@@ -225,8 +225,10 @@ class Report:
             if info["name"] not in self.table.index.get_level_values("study"):
                 continue
             sub = self.table.xs(info["name"], level="study").reset_index()
-            parts.append(f"% study {info['name']}\n" + tabulate(sub, headers="keys", tablefmt="latex_booktabs",
-                                                                 floatfmt=".4g", showindex=False))
+            parts.append(
+                f"% study {info['name']}\n"
+                + tabulate(sub, headers="keys", tablefmt="latex_booktabs", floatfmt=".4g", showindex=False)
+            )
         return "\n\n".join(parts) + "\n"
 
     def to_parquet(self, path: str | Path) -> Path:
@@ -256,8 +258,14 @@ class Report:
         return text
 
 
-def report(source: str | Path, *, study: str | None = None, targets: Sequence[float] | None = None,
-           plots: str | Path | None = None, store: str | Path | None = None) -> Report:
+def report(
+    source: str | Path,
+    *,
+    study: str | None = None,
+    targets: Sequence[float] | None = None,
+    plots: str | Path | None = None,
+    store: str | Path | None = None,
+) -> Report:
     """Tables (and PNG plots in the folder ``plots``) of the runs in ``source``: a store, or a
     study file (then its store: ``store`` or ``results/<name>.sqlite``).
 
@@ -281,8 +289,10 @@ def report(source: str | Path, *, study: str | None = None, targets: Sequence[fl
     runs = runs[runs["study"].isin(list(per_study))] if len(runs) else runs
     order = {s["name"]: (s["algorithms"], s["problems"]) for s in infos}
     runs = in_study_order(runs, order) if len(runs) else runs  # tables and plots in the study file's order
-    tables = [summary_table(runs[runs["study"] == name], traces[traces["study"] == name], t, order)
-              for name, t in per_study.items()]
+    tables = [
+        summary_table(runs[runs["study"] == name], traces[traces["study"] == name], t, order)
+        for name, t in per_study.items()
+    ]
     table = pd.concat(tables) if tables else summary_table(runs, traces, DEFAULT_TARGETS)
     errors = runs.loc[runs["failed"], [*KEY, "error_type", "error_message"]].reset_index(drop=True)
     rep = Report(Path(store), table, errors, infos, per_study)
@@ -379,8 +389,9 @@ def suite_studies(source: str | Path) -> list[str] | None:
     return list(file_report_sections(path))
 
 
-def resolve(store_or_file: str | Path, study: str | None = None,
-            store: str | Path | None = None) -> tuple[Path, str | None]:
+def resolve(
+    store_or_file: str | Path, study: str | None = None, store: str | Path | None = None
+) -> tuple[Path, str | None]:
     """A store path and study name from a store or a study file (whose default store is used)."""
     path = Path(store_or_file)
     if path.suffix == ".toml":
@@ -415,5 +426,15 @@ def print_report(rep: Report, fmt: str = "markdown", output: str | Path | None =
         sys.stdout.write(text)
 
 
-__all__ = ["FORMATS", "Report", "ReportError", "ert", "first_hits", "load_runs", "load_traces", "report",
-           "resolve", "summary_table"]
+__all__ = [
+    "FORMATS",
+    "Report",
+    "ReportError",
+    "ert",
+    "first_hits",
+    "load_runs",
+    "load_traces",
+    "report",
+    "resolve",
+    "summary_table",
+]

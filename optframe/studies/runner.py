@@ -90,8 +90,10 @@ def run_study(
         Progress bar on stderr (default: when stderr is a terminal).
     """
     if getattr(multiprocessing.current_process(), "_inheriting", False):
-        raise RunnerError("run_study() was called while a worker process was starting (it imports the main script "
-                          "again): call it under `if __name__ == '__main__':`")
+        raise RunnerError(
+            "run_study() was called while a worker process was starting (it imports the main script "
+            "again): call it under `if __name__ == '__main__':`"
+        )
     if not isinstance(study, (Study, Suite)):
         study = load_study(study)
     if executor not in EXECUTORS:
@@ -107,13 +109,24 @@ def run_study(
         except sqlite3.Error as exc:
             if not is_disk_full(exc):
                 raise
-            raise StoreFullError(f"{db.path}: the disk is full ({exc}); {db.count()} runs are stored and kept "
-                                 "(every stored run is complete); free some space and run the same command "
-                                 "again to resume") from None
+            raise StoreFullError(
+                f"{db.path}: the disk is full ({exc}); {db.count()} runs are stored and kept "
+                "(every stored run is complete); free some space and run the same command "
+                "again to resume"
+            ) from None
 
 
-def _run_into(db: Store, study: Study | Suite, executor: str, workers: int, address: str | None, fresh: bool,
-              retry_failed: bool, progress: bool | None, t0: float) -> StudyRun:
+def _run_into(
+    db: Store,
+    study: Study | Suite,
+    executor: str,
+    workers: int,
+    address: str | None,
+    fresh: bool,
+    retry_failed: bool,
+    progress: bool | None,
+    t0: float,
+) -> StudyRun:
     """The body of :func:`run_study`, with the store open and locked."""
     parts: list[Iterator[RunTask]] = []
     skipped = failed_before = pending = 0
@@ -128,15 +141,18 @@ def _run_into(db: Store, study: Study | Suite, executor: str, workers: int, addr
     plugins = tuple(dict.fromkeys(p for part in study.studies for p in part.plugins))
     run = _pick(executor, tasks)
     done = failed = 0
-    with Progress(study.n_runs, skipped, failed_before, enabled=progress) as bar, \
-            contextlib.closing(run(tasks, workers=workers, plugins=plugins, address=address)) as records:
+    with (
+        Progress(study.n_runs, skipped, failed_before, enabled=progress) as bar,
+        contextlib.closing(run(tasks, workers=workers, plugins=plugins, address=address)) as records,
+    ):
         for rec in records:
             db.write(rec)
             done += 1
             failed += rec.get("error_type") is not None
             bar.update(rec.get("error_type") is not None)
-    return StudyRun(study.name, db.path, study.n_runs, skipped, done, failed, failed_before + failed,
-                    time.perf_counter() - t0)
+    return StudyRun(
+        study.name, db.path, study.n_runs, skipped, done, failed, failed_before + failed, time.perf_counter() - t0
+    )
 
 
 def _unfinished(part: Study, finished: set[tuple[str, str, int]]) -> Iterator[RunTask]:
@@ -157,12 +173,31 @@ def _workers(workers: int | None) -> int:
 def _pick(executor: str, tasks: TaskQueue) -> Callable[..., Records]:
     if not tasks:  # nothing to do: no pool or cluster to start
         return run_serial
-    executors: dict[str, Callable[..., Records]] = {"serial": run_serial, "process": run_processes,
-                                                     "dask": run_dask}
+    executors: dict[str, Callable[..., Records]] = {"serial": run_serial, "process": run_processes, "dask": run_dask}
     return executors[executor]
 
 
 # The tasks, the records and the executors live in their own modules; their names stay importable here.
-__all__ = ["EXECUTORS", "Chunker", "Records", "RunRecord", "RunTask", "RunnerError", "StageRecord", "StudyRun",
-           "TaskQueue", "crash_record", "die_with", "execute_chunk", "execute_chunk_isolated", "execute_run",
-           "expand", "iter_tasks", "process_identity", "run_dask", "run_processes", "run_serial", "run_study"]
+__all__ = [
+    "EXECUTORS",
+    "Chunker",
+    "Records",
+    "RunRecord",
+    "RunTask",
+    "RunnerError",
+    "StageRecord",
+    "StudyRun",
+    "TaskQueue",
+    "crash_record",
+    "die_with",
+    "execute_chunk",
+    "execute_chunk_isolated",
+    "execute_run",
+    "expand",
+    "iter_tasks",
+    "process_identity",
+    "run_dask",
+    "run_processes",
+    "run_serial",
+    "run_study",
+]

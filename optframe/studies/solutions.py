@@ -65,12 +65,16 @@ def solutions_table(runs: Any, spec: TableSpec, make_problem: Callable[[str], An
         clusters = _clusters(X, spec.tolerance, period)
         ref = np.array(spec.reference, dtype=float) if spec.reference else np.empty((0, X.shape[1]))
         if ref.size and ref.shape[1] != X.shape[1]:
-            raise TableSpecError(f"table {spec.name!r}: reference points have {ref.shape[1]} coordinates, "
-                                 f"the runs' points {X.shape[1]}")
+            raise TableSpecError(
+                f"table {spec.name!r}: reference points have {ref.shape[1]} coordinates, the runs' points {X.shape[1]}"
+            )
         reps = np.array([X[c[0]] for c in clusters])
         nearest = [int(_distance(reps, r, period).argmin()) for r in ref]
-        matched = [n for n, r in zip(nearest, ref, strict=True)
-                   if spec.match is None or float(_distance(reps[n], r, period)) <= spec.match]
+        matched = [
+            n
+            for n, r in zip(nearest, ref, strict=True)
+            if spec.match is None or float(_distance(reps[n], r, period)) <= spec.match
+        ]
         # solutions numbered like the reference rows they match, then the others
         order = list(dict.fromkeys(matched)) + [i for i in range(len(clusters)) if i not in matched]
         number = {c: n + 1 for n, c in enumerate(order)}
@@ -79,12 +83,20 @@ def solutions_table(runs: Any, spec: TableSpec, make_problem: Callable[[str], An
             sub = group.iloc[clusters[c]]
             rows.append({"#": number[c], **_coords(reps[c], spec), "runs": len(sub), **cells(sub, spec.columns)})
         n_runs = len(group)
-        built.parts.append((f"{label}: {len(clusters)} distinct points from {n_runs} runs "
-                            f"(within {spec.tolerance:g}{' deg' if spec.degrees else ''} = one point)",
-                            pd.DataFrame(rows)))
+        built.parts.append(
+            (
+                f"{label}: {len(clusters)} distinct points from {n_runs} runs "
+                f"(within {spec.tolerance:g}{' deg' if spec.degrees else ''} = one point)",
+                pd.DataFrame(rows),
+            )
+        )
         if len(ref):
-            built.parts.append(("Reference points: the nearest point found, and the reference's own values",
-                                _reference_rows(group, ref, reps, nearest, number, spec, period, make_problem)))
+            built.parts.append(
+                (
+                    "Reference points: the nearest point found, and the reference's own values",
+                    _reference_rows(group, ref, reps, nearest, number, spec, period, make_problem),
+                )
+            )
     return built
 
 
@@ -93,8 +105,16 @@ def _coords(x: Any, spec: TableSpec) -> dict[str, float]:
     return {f"x{i + 1}{unit}": float(v) for i, v in enumerate(x)}
 
 
-def _reference_rows(group: Any, ref: Any, reps: Any, nearest: list[int], number: dict[int, int], spec: TableSpec,
-                    period: float | None, make_problem: Callable[[str], Any] | None) -> Any:
+def _reference_rows(
+    group: Any,
+    ref: Any,
+    reps: Any,
+    nearest: list[int],
+    number: dict[int, int],
+    spec: TableSpec,
+    period: float | None,
+    make_problem: Callable[[str], Any] | None,
+) -> Any:
     """One row per reference point: nearest solution, its distance, and the point's own values
     (the problem evaluates it as if a run had ended there).
     """
@@ -104,8 +124,7 @@ def _reference_rows(group: Any, ref: Any, reps: Any, nearest: list[int], number:
     rows = []
     for i, r in enumerate(ref):
         dist = float(_distance(reps[nearest[i]], r, period))
-        row: dict[str, Any] = {"ref": i + 1, **_coords(r, spec), "nearest #": number[nearest[i]],
-                               "max |diff|": dist}
+        row: dict[str, Any] = {"ref": i + 1, **_coords(r, spec), "nearest #": number[nearest[i]], "max |diff|": dist}
         if spec.match is not None:
             row[f"within {spec.match:g}"] = "yes" if dist <= spec.match else "no"
         if pseudo is not None:
@@ -133,7 +152,19 @@ def _pseudo_runs(group: Any, ref: Any, spec: TableSpec, make_problem: Callable[[
     metrics = getattr(problem, "run_metrics", None)
     rows = []
     for x, f in zip(X, fun, strict=True):
-        rows.append({**first.to_dict(), "x": x.tolist(), "fun": float(f), "success": bool(problem.judge(x, float(f))),
-                     "extra": metrics(x) if callable(metrics) else None, "stages": None, "nfev": None, "njev": None,
-                     "nit": None, "time": None, "stop_reason": None})
+        rows.append(
+            {
+                **first.to_dict(),
+                "x": x.tolist(),
+                "fun": float(f),
+                "success": bool(problem.judge(x, float(f))),
+                "extra": metrics(x) if callable(metrics) else None,
+                "stages": None,
+                "nfev": None,
+                "njev": None,
+                "nit": None,
+                "time": None,
+                "stop_reason": None,
+            }
+        )
     return pd.DataFrame(rows)

@@ -41,13 +41,35 @@ SCHEMA_VERSION = 1
 
 #: Columns of the ``runs`` table, in order; JSON columns hold lists or tables.
 RUN_COLUMNS = (
-    ("study", "TEXT NOT NULL"), ("algorithm", "TEXT NOT NULL"), ("problem", "TEXT NOT NULL"),
-    ("repetition", "INTEGER NOT NULL"), ("algorithm_spec", "TEXT"), ("problem_spec", "TEXT"),
-    ("seed", "INTEGER"), ("seed_key", "TEXT"), ("n", "INTEGER"), ("x0", "TEXT"), ("x", "TEXT"),
-    ("fun", "REAL"), ("f_star", "REAL"), ("nfev", "INTEGER"), ("njev", "INTEGER"), ("nit", "INTEGER"),
-    ("success", "INTEGER"), ("stop_reason", "TEXT"), ("message", "TEXT"), ("time", "REAL"),
-    ("wall_time", "REAL"), ("error_type", "TEXT"), ("error_message", "TEXT"), ("traceback", "TEXT"),
-    ("stages", "TEXT"), ("extra", "TEXT"), ("tags", "TEXT"), ("stopping", "TEXT"), ("finished_at", "REAL"),
+    ("study", "TEXT NOT NULL"),
+    ("algorithm", "TEXT NOT NULL"),
+    ("problem", "TEXT NOT NULL"),
+    ("repetition", "INTEGER NOT NULL"),
+    ("algorithm_spec", "TEXT"),
+    ("problem_spec", "TEXT"),
+    ("seed", "INTEGER"),
+    ("seed_key", "TEXT"),
+    ("n", "INTEGER"),
+    ("x0", "TEXT"),
+    ("x", "TEXT"),
+    ("fun", "REAL"),
+    ("f_star", "REAL"),
+    ("nfev", "INTEGER"),
+    ("njev", "INTEGER"),
+    ("nit", "INTEGER"),
+    ("success", "INTEGER"),
+    ("stop_reason", "TEXT"),
+    ("message", "TEXT"),
+    ("time", "REAL"),
+    ("wall_time", "REAL"),
+    ("error_type", "TEXT"),
+    ("error_message", "TEXT"),
+    ("traceback", "TEXT"),
+    ("stages", "TEXT"),
+    ("extra", "TEXT"),
+    ("tags", "TEXT"),
+    ("stopping", "TEXT"),
+    ("finished_at", "REAL"),
 )
 JSON_COLUMNS = ("seed_key", "x0", "x", "stages", "extra", "tags", "stopping")
 KEY = ["study", "algorithm", "problem", "repetition"]
@@ -124,8 +146,10 @@ class Store:
             if create and is_disk_full(exc):
                 raise StoreFullError(f"{self.path}: the disk is full ({exc}); nothing was written") from None
             if create and "readonly" in str(exc).replace(" ", "").lower():
-                raise StoreError(f"{self.path} cannot be written ({exc}): give a --store in a writable place "
-                                 "(reports and listings read it as it is)") from None
+                raise StoreError(
+                    f"{self.path} cannot be written ({exc}): give a --store in a writable place "
+                    "(reports and listings read it as it is)"
+                ) from None
             raise StoreError(f"{self.path} is not a usable study store: {exc}") from None
 
     def _connect(self) -> sqlite3.Connection:
@@ -167,8 +191,9 @@ class Store:
     def _check_version(self) -> None:
         version = self.db.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()[0]
         if int(version) != SCHEMA_VERSION:
-            raise StoreError(f"{self.path} has store schema version {version}; "
-                             f"this optframe reads version {SCHEMA_VERSION}")
+            raise StoreError(
+                f"{self.path} has store schema version {version}; this optframe reads version {SCHEMA_VERSION}"
+            )
 
     def close(self) -> None:
         self.db.close()
@@ -201,7 +226,8 @@ class Store:
                 holder = f.read().strip() or "unknown"
                 raise StoreLockedError(
                     f"{self.path} is in use by another `study run` ({holder}); wait for it to finish or stop it "
-                    "(two runners on one store would compute the same runs twice)") from None
+                    "(two runners on one store would compute the same runs twice)"
+                ) from None
             f.seek(0)
             f.truncate()
             f.write(f"PID {os.getpid()} on {socket.gethostname()}, since {time.strftime('%Y-%m-%d %H:%M:%S')}\n")
@@ -232,7 +258,8 @@ class Store:
             "SELECT s.name, s.hash, s.path, s.n_runs, s.created_at, s.algorithms, s.problems, "
             "(SELECT COUNT(*) FROM runs r WHERE r.study = s.name), "
             "(SELECT COUNT(*) FROM runs r WHERE r.study = s.name AND r.error_type IS NOT NULL) "
-            "FROM studies s ORDER BY s.name").fetchall()
+            "FROM studies s ORDER BY s.name"
+        ).fetchall()
         keys = ("name", "hash", "path", "n_runs", "created_at", "algorithms", "problems", "done", "failed")
         out = [dict(zip(keys, r, strict=True)) for r in rows]
         for d in out:
@@ -240,8 +267,9 @@ class Store:
         return out
 
     def study_info(self, name: str) -> dict[str, Any] | None:
-        row = self.db.execute("SELECT name, hash, text, data, algorithms, problems, n_runs FROM studies WHERE name=?",
-                              (name,)).fetchone()
+        row = self.db.execute(
+            "SELECT name, hash, text, data, algorithms, problems, n_runs FROM studies WHERE name=?", (name,)
+        ).fetchone()
         if row is None:
             return None
         info = dict(zip(("name", "hash", "text", "data", "algorithms", "problems", "n_runs"), row, strict=True))
@@ -262,17 +290,31 @@ class Store:
                 dropped = self._delete(db, "study=?", (study.name,))
             elif retry_failed:
                 dropped = self._delete(db, "study=? AND error_type IS NOT NULL", (study.name,))
-            db.execute("INSERT OR REPLACE INTO studies VALUES (?, ?, ?, ?, ?, ?, ?, ?, COALESCE("
-                       "(SELECT created_at FROM studies WHERE name=?), ?), ?)",
-                       (study.name, study.hash, study.text, json.dumps(study.data, default=str), _abspath(study.path),
-                        json.dumps([a.label for a in study.algorithms]), json.dumps([p.label for p in study.problems]),
-                        study.n_runs, study.name if not fresh else None, time.time(), __version__))
+            db.execute(
+                "INSERT OR REPLACE INTO studies VALUES (?, ?, ?, ?, ?, ?, ?, ?, COALESCE("
+                "(SELECT created_at FROM studies WHERE name=?), ?), ?)",
+                (
+                    study.name,
+                    study.hash,
+                    study.text,
+                    json.dumps(study.data, default=str),
+                    _abspath(study.path),
+                    json.dumps([a.label for a in study.algorithms]),
+                    json.dumps([p.label for p in study.problems]),
+                    study.n_runs,
+                    study.name if not fresh else None,
+                    time.time(),
+                    __version__,
+                ),
+            )
         return dropped
 
     def _delete(self, db: sqlite3.Connection, where: str, args: tuple[Any, ...]) -> int:
         keys = db.execute(f"SELECT algorithm, problem, repetition FROM runs WHERE {where}", args).fetchall()
-        db.executemany("DELETE FROM traces WHERE study=? AND algorithm=? AND problem=? AND repetition=?",
-                       [(args[0], *k) for k in keys])
+        db.executemany(
+            "DELETE FROM traces WHERE study=? AND algorithm=? AND problem=? AND repetition=?",
+            [(args[0], *k) for k in keys],
+        )
         db.execute(f"DELETE FROM runs WHERE {where}", args)
         return len(keys)
 
@@ -280,9 +322,11 @@ class Store:
         old, new = info["data"], json.loads(json.dumps(study.data, default=str))
         changed = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
         done = self.db.execute("SELECT COUNT(*) FROM runs WHERE study=?", (study.name,)).fetchone()[0]
-        return (f"{self.path} holds {done} runs of a different version of study {study.name!r} "
-                f"(changed: {', '.join(changed) or 'content'}); run with --fresh (fresh=True) to discard them "
-                f"and start over, or give another --store")
+        return (
+            f"{self.path} holds {done} runs of a different version of study {study.name!r} "
+            f"(changed: {', '.join(changed) or 'content'}); run with --fresh (fresh=True) to discard them "
+            f"and start over, or give another --store"
+        )
 
     # ------------------------------------------------------------------ runs
     def finished(self, study: str) -> set[tuple[str, str, int]]:
@@ -290,8 +334,11 @@ class Store:
         return {(a, p, int(r)) for a, p, r in rows}
 
     def failed_count(self, study: str) -> int:
-        return int(self.db.execute("SELECT COUNT(*) FROM runs WHERE study=? AND error_type IS NOT NULL",
-                                   (study,)).fetchone()[0])
+        return int(
+            self.db.execute("SELECT COUNT(*) FROM runs WHERE study=? AND error_type IS NOT NULL", (study,)).fetchone()[
+                0
+            ]
+        )
 
     def write(self, record: RunRecord) -> bool:
         """Store one finished run (and its trace) in one transaction; False if it was already stored."""
@@ -311,13 +358,17 @@ class Store:
     def rows(self, study: str | None = None) -> tuple[list[str], list[tuple[Any, ...]]]:
         names = [c for c, _ in RUN_COLUMNS]
         where, args = ("WHERE study=?", (study,)) if study else ("", ())
-        return names, self.db.execute(f"SELECT {', '.join(names)} FROM runs {where} "
-                                      "ORDER BY study, algorithm, problem, repetition", args).fetchall()
+        return names, self.db.execute(
+            f"SELECT {', '.join(names)} FROM runs {where} ORDER BY study, algorithm, problem, repetition", args
+        ).fetchall()
 
     def trace_rows(self, study: str | None = None) -> list[tuple[Any, ...]]:
         where, args = ("WHERE study=?", (study,)) if study else ("", ())
-        return self.db.execute(f"SELECT study, algorithm, problem, repetition, i, nfev, best_f FROM traces {where} "
-                               "ORDER BY study, algorithm, problem, repetition, i", args).fetchall()
+        return self.db.execute(
+            f"SELECT study, algorithm, problem, repetition, i, nfev, best_f FROM traces {where} "
+            "ORDER BY study, algorithm, problem, repetition, i",
+            args,
+        ).fetchall()
 
 
 def _abspath(path: str) -> str:

@@ -131,8 +131,9 @@ def _load(path: Path, repetitions: int | None, seen: tuple[Path, ...]) -> Study 
     return _parse(_read(path), str(path), repetitions, seen + (path.resolve(),))
 
 
-def parse_study(text: str, path: str = "<study>", *, overrides: Mapping[str, Any] | None = None,
-                repetitions: int | None = None) -> Study | Suite:
+def parse_study(
+    text: str, path: str = "<study>", *, overrides: Mapping[str, Any] | None = None, repetitions: int | None = None
+) -> Study | Suite:
     """Validate study TOML ``text``; ``path`` names it in messages and anchors relative plugin paths.
 
     ``overrides`` replaces top-level keys of the parsed file before validation (tests shrink
@@ -141,8 +142,9 @@ def parse_study(text: str, path: str = "<study>", *, overrides: Mapping[str, Any
     return _parse(text, path, repetitions, (Path(path).resolve(),), overrides)
 
 
-def _parse(text: str, path: str, repetitions: int | None, seen: tuple[Path, ...],
-           overrides: Mapping[str, Any] | None = None) -> Study | Suite:
+def _parse(
+    text: str, path: str, repetitions: int | None, seen: tuple[Path, ...], overrides: Mapping[str, Any] | None = None
+) -> Study | Suite:
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -150,10 +152,10 @@ def _parse(text: str, path: str, repetitions: int | None, seen: tuple[Path, ...]
     data.update(overrides or {})
     variant = ""
     if repetitions is not None:
-        if (isinstance(repetitions, bool) or not isinstance(repetitions, int) or not
-                1 <= repetitions <= MAX_REPETITIONS):
-            raise StudyError(path, [("repetitions", f"override {repetitions!r} must be an integer in "
-                                                    f"[1, {MAX_REPETITIONS}]")])
+        if isinstance(repetitions, bool) or not isinstance(repetitions, int) or not 1 <= repetitions <= MAX_REPETITIONS:
+            raise StudyError(
+                path, [("repetitions", f"override {repetitions!r} must be an integer in [1, {MAX_REPETITIONS}]")]
+            )
         variant = f"-r{repetitions}"
     if "include" in data:
         return _suite(path, text, data, repetitions, seen, variant)
@@ -169,13 +171,19 @@ def _with_variant(study: Study, variant: str) -> Study:
     return replace(study, variant=variant)
 
 
-def _suite(path: str, text: str, data: dict[str, Any], repetitions: int | None, seen: tuple[Path, ...],
-           variant: str) -> Suite:
+def _suite(
+    path: str, text: str, data: dict[str, Any], repetitions: int | None, seen: tuple[Path, ...], variant: str
+) -> Suite:
     errors: list[tuple[str, str]] = []
     for key in data:
         if key not in SUITE_KEYS:
-            errors.append((key, suggest(key, SUITE_KEYS, "key") + " (a suite file, with include, holds only "
-                                "name, description, include and a report summary; the studies hold the rest)"))
+            errors.append(
+                (
+                    key,
+                    suggest(key, SUITE_KEYS, "key") + " (a suite file, with include, holds only "
+                    "name, description, include and a report summary; the studies hold the rest)",
+                )
+            )
     errors.extend(_suite_report(data.get("report")))
     name = data.get("name")
     if not isinstance(name, str) or not _NAME.match(name):
@@ -189,7 +197,7 @@ def _suite(path: str, text: str, data: dict[str, Any], repetitions: int | None, 
         errors.append(("include", f"{include!r} must be a non-empty list of study file paths (relative to this file)"))
         include = []
     for i, rel in enumerate(include):
-        target = (Path(path).parent / rel)
+        target = Path(path).parent / rel
         if target.resolve() in seen:
             errors.append((f"include[{i}]", f"{rel!r} includes itself (a cycle of includes)"))
             continue
@@ -202,14 +210,20 @@ def _suite(path: str, text: str, data: dict[str, Any], repetitions: int | None, 
     names: dict[str, str] = {}
     for s in studies:
         if s.name in names:
-            errors.append(("include", f"study name {s.name!r} is used by {names[s.name]} and {s.path}; the studies "
-                                      "of a suite share a store, so their names must differ"))
+            errors.append(
+                (
+                    "include",
+                    f"study name {s.name!r} is used by {names[s.name]} and {s.path}; the studies "
+                    "of a suite share a store, so their names must differ",
+                )
+            )
         names.setdefault(s.name, s.path)
     if errors:
         raise StudyError(path, errors)
     assert isinstance(name, str)  # a bad name is one of the errors above
-    return Suite(name=name, path=path, text=text, data=data, studies=tuple(studies), description=description,
-                 variant=variant)
+    return Suite(
+        name=name, path=path, text=text, data=data, studies=tuple(studies), description=description, variant=variant
+    )
 
 
 def _suite_report(value: Any) -> list[tuple[str, str]]:
@@ -217,13 +231,20 @@ def _suite_report(value: Any) -> list[tuple[str, str]]:
     if value is None:
         return []
     if not isinstance(value, dict) or set(value) - {"summary"}:
-        return [("report", f"{value!r}: a suite's [report] holds only summary = [lines] (the tables belong to "
-                           "its studies)")]
+        return [
+            ("report", f"{value!r}: a suite's [report] holds only summary = [lines] (the tables belong to its studies)")
+        ]
     lines = value.get("summary", [])
     if not isinstance(lines, list) or not all(isinstance(line, str) for line in lines):
         return [("report.summary", f"{lines!r} must be a list of lines (strings)")]
-    return [(f"report.summary[{i}]", f"{line!r}: a suite's summary lines are plain text (placeholders belong "
-                                     "to its studies' summaries)") for i, line in enumerate(lines) if "{" in line]
+    return [
+        (
+            f"report.summary[{i}]",
+            f"{line!r}: a suite's summary lines are plain text (placeholders belong to its studies' summaries)",
+        )
+        for i, line in enumerate(lines)
+        if "{" in line
+    ]
 
 
 class Validator(EntryChecks, PairChecks):
@@ -254,14 +275,46 @@ class Validator(EntryChecks, PairChecks):
         if self.plugins_ok:  # without its plugins, every name they register would be reported unknown
             f_stars = self.build(algorithms, problems, stopping, start)
         self.raise_if_failed()
-        return Study(name=name, path=self.path, text=self.text, data=d, seed=seed, repetitions=reps,
-                     targets=targets, stopping=stopping, algorithms=algorithms, problems=problems,
-                     plugins=plugins, description=description, start=start, start_points=start_points,
-                     success_atol=atol, nonfinite=nonfinite, f_stars=f_stars, report=report)
-
+        return Study(
+            name=name,
+            path=self.path,
+            text=self.text,
+            data=d,
+            seed=seed,
+            repetitions=reps,
+            targets=targets,
+            stopping=stopping,
+            algorithms=algorithms,
+            problems=problems,
+            plugins=plugins,
+            description=description,
+            start=start,
+            start_points=start_points,
+            success_atol=atol,
+            nonfinite=nonfinite,
+            f_stars=f_stars,
+            report=report,
+        )
 
 
 # The model and the checks live in their own modules; their names stay importable from here.
-__all__ = ["DEFAULT_TARGETS", "ENTRY_KEYS", "MAX_REPETITIONS", "MAX_RUNS", "STOPPING_KEYS", "SUITE_GROUPS",
-           "SUITE_KEYS", "SUITE_KEYS_ENTRY", "TOP_KEYS", "Entry", "Study", "StudyError", "Suite", "Validator",
-           "load_study", "parse_study", "study_hash", "tomllib"]
+__all__ = [
+    "DEFAULT_TARGETS",
+    "ENTRY_KEYS",
+    "MAX_REPETITIONS",
+    "MAX_RUNS",
+    "STOPPING_KEYS",
+    "SUITE_GROUPS",
+    "SUITE_KEYS",
+    "SUITE_KEYS_ENTRY",
+    "TOP_KEYS",
+    "Entry",
+    "Study",
+    "StudyError",
+    "Suite",
+    "Validator",
+    "load_study",
+    "parse_study",
+    "study_hash",
+    "tomllib",
+]

@@ -94,8 +94,15 @@ def parse_placeholder(text: str) -> Placeholder:
         return Placeholder(text, "rows", table=args[0], fmt=fmt)
     if len(args) != 4 or not args[0] or not args[3]:
         raise TableSpecError(f"{{{text}}}: cell(TABLE, PART, ROW, COLUMN) takes four arguments")
-    return Placeholder(text, "cell", table=args[0], part=_positive(args[1], "part", f"{{{text}}}"),
-                       row=_positive(args[2], "row", f"{{{text}}}"), label=args[3], fmt=fmt)
+    return Placeholder(
+        text,
+        "cell",
+        table=args[0],
+        part=_positive(args[1], "part", f"{{{text}}}"),
+        row=_positive(args[2], "row", f"{{{text}}}"),
+        label=args[3],
+        fmt=fmt,
+    )
 
 
 def parse_line(line: Any) -> list[str | Placeholder]:
@@ -105,7 +112,7 @@ def parse_line(line: Any) -> list[str | Placeholder]:
     parts: list[str | Placeholder] = []
     last = 0
     for m in _PLACEHOLDER.finditer(line):
-        parts.append(line[last:m.start()])
+        parts.append(line[last : m.start()])
         token = m.group(0)
         parts.append(token[0] if token in ("{{", "}}") else parse_placeholder(m.group(1)))
         last = m.end()
@@ -135,8 +142,10 @@ def _table_value(p: Placeholder, tables: Mapping[str, Any]) -> Any:
         return None  # a small run without that part (no accepted run): shown as n/a
     df = parts[p.part - 1][1]
     if p.label not in df.columns:
-        raise TableSpecError(f"{{{p.text}}}: table {p.table!r} has no column {p.label!r} "
-                             f"(its columns: {', '.join(map(str, df.columns))})")
+        raise TableSpecError(
+            f"{{{p.text}}}: table {p.table!r} has no column {p.label!r} "
+            f"(its columns: {', '.join(map(str, df.columns))})"
+        )
     if p.row > len(df):
         return None  # fewer rows than the line expects (a small run): shown as n/a
     return df.iloc[p.row - 1][p.label]

@@ -18,8 +18,21 @@ from .summary import parse_line
 KINDS = ("summary", "solutions")
 BUILTIN_TABLES = ("results", "targets")
 REPORT_KEYS = ("print", "tables", "summary")
-TABLE_KEYS = ("name", "title", "kind", "rows", "across", "columns", "where", "floatfmt",
-              "tolerance", "degrees", "period", "reference", "match")
+TABLE_KEYS = (
+    "name",
+    "title",
+    "kind",
+    "rows",
+    "across",
+    "columns",
+    "where",
+    "floatfmt",
+    "tolerance",
+    "degrees",
+    "period",
+    "reference",
+    "match",
+)
 _TABLE_NAME = re.compile(r"[A-Za-z][\w\-]*\Z")
 
 
@@ -117,8 +130,10 @@ def _summary(lines: Any, tables: set[str], key: str, fail: Callable[[str, str], 
             continue
         unknown = [t for p in parts if not isinstance(p, str) for t in p.tables if t not in tables]
         if unknown:
-            fail(f"{key}[{i}]", f"no table {unknown[0]!r} in this study's [report] "
-                                f"(its tables: {', '.join(sorted(tables)) or 'none'})")
+            fail(
+                f"{key}[{i}]",
+                f"no table {unknown[0]!r} in this study's [report] (its tables: {', '.join(sorted(tables)) or 'none'})",
+            )
             continue
         good.append(line)
     return tuple(good)
@@ -139,8 +154,10 @@ def _table(t: dict[str, Any], key: str, fail: Callable[[str, str], None]) -> Tab
             bad(f"{key}.{k}", suggest(k, TABLE_KEYS, "key"))
     name = t.get("name")
     if not isinstance(name, str) or not _TABLE_NAME.match(name) or name in BUILTIN_TABLES:
-        bad(f"{key}.name", f"{name!r}: every table needs a name (letters, digits, '_', '-'; not "
-                           f"{' or '.join(BUILTIN_TABLES)})")
+        bad(
+            f"{key}.name",
+            f"{name!r}: every table needs a name (letters, digits, '_', '-'; not {' or '.join(BUILTIN_TABLES)})",
+        )
     kind = t.get("kind", "summary")
     if kind not in KINDS:
         bad(f"{key}.kind", f"{kind!r} must be one of {', '.join(map(repr, KINDS))}")
@@ -174,7 +191,7 @@ def _table_fields(t: dict[str, Any], key: str, kind: str, bad: Callable[[str, st
                 bad(f"{key}.rows", str(exc))
     columns = t.get("columns", {})
     if not isinstance(columns, dict) or (not columns and kind == "summary"):
-        bad(f"{key}.columns", "must be a table of label = \"aggregation(field)\" (e.g. \"f mean\" = \"mean(fun)\")")
+        bad(f"{key}.columns", 'must be a table of label = "aggregation(field)" (e.g. "f mean" = "mean(fun)")')
     else:
         cols = []
         for label, text in columns.items():
@@ -190,7 +207,7 @@ def _table_fields(t: dict[str, Any], key: str, kind: str, bad: Callable[[str, st
             bad(f"{key}.where", str(exc))
     if "across" in t:
         if kind != "summary":
-            bad(f"{key}.across", "belongs to a table of kind = \"summary\"")
+            bad(f"{key}.across", 'belongs to a table of kind = "summary"')
         else:
             try:
                 out["across"] = parse_field(t["across"])
@@ -204,7 +221,7 @@ def _solution_options(t: dict[str, Any], key: str, kind: str, bad: Callable[[str
     only = [k for k in ("tolerance", "degrees", "period", "reference", "match") if k in t]
     if kind != "solutions":
         for k in only:
-            bad(f"{key}.{k}", "belongs to a table of kind = \"solutions\"")
+            bad(f"{key}.{k}", 'belongs to a table of kind = "solutions"')
         return out
     for k in ("tolerance", "period", "match"):
         if k in t:
@@ -220,14 +237,20 @@ def _solution_options(t: dict[str, Any], key: str, kind: str, bad: Callable[[str
             out["degrees"] = t["degrees"]
     if "reference" in t:
         ref = t["reference"]
-        good = (isinstance(ref, list) and ref and all(isinstance(r, list) and r for r in ref)
-                and all(isinstance(v, (int, float)) and not isinstance(v, bool) for r in ref for v in r)
-                and len({len(r) for r in ref}) == 1)
+        good = (
+            isinstance(ref, list)
+            and ref
+            and all(isinstance(r, list) and r for r in ref)
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) for r in ref for v in r)
+            and len({len(r) for r in ref}) == 1
+        )
         if not good:
             bad(f"{key}.reference", "must be a list of points of equal length (lists of numbers)")
         else:
             out["reference"] = tuple(tuple(float(v) for v in r) for r in ref)
     return out
+
+
 @dataclass
 class BuiltTable:
     """A custom table computed from runs: one or more DataFrames (a solutions table has two per group)."""
@@ -254,6 +277,3 @@ class BuiltTable:
         if self.spec.kind != "solutions":
             return set()
         return {c for _, df in self.parts for c in map(str, df.columns) if re.fullmatch(r"x\d+( \(deg\))?", c)}
-
-
-

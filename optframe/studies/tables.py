@@ -97,8 +97,9 @@ def build_table(runs: Any, spec: TableSpec, make_problem: Callable[[str], Any] |
             values = field_values(group, spec.across).tolist()
             for v in across:
                 sub = group[[x == v for x in values]]
-                row.update({_across_label(c, v, len(spec.columns)): cell(sub, c) if len(sub) else None
-                            for c in spec.columns})
+                row.update(
+                    {_across_label(c, v, len(spec.columns)): cell(sub, c) if len(sub) else None for c in spec.columns}
+                )
         rows.append(row)
     return BuiltTable(spec, [("", pd.DataFrame(rows, columns=columns))])
 
@@ -107,6 +108,23 @@ def _across_label(column: Column, value: Any, n_columns: int) -> str:
     return str(value) if n_columns == 1 else f"{column.label} {value}"
 
 
-__all__ = ["AGGREGATIONS", "BASE_FIELDS", "BUILTIN_TABLES", "BuiltTable", "Column", "Condition", "Field",
-           "ReportSpec", "TableSpec", "TableSpecError", "aggregate", "build_table", "condition_values", "field_values",
-           "parse_column", "parse_condition", "parse_field", "parse_report"]
+__all__ = [
+    "AGGREGATIONS",
+    "BASE_FIELDS",
+    "BUILTIN_TABLES",
+    "BuiltTable",
+    "Column",
+    "Condition",
+    "Field",
+    "ReportSpec",
+    "TableSpec",
+    "TableSpecError",
+    "aggregate",
+    "build_table",
+    "condition_values",
+    "field_values",
+    "parse_column",
+    "parse_condition",
+    "parse_field",
+    "parse_report",
+]

@@ -55,8 +55,10 @@ class StudyRun:
     wall_time: float
 
     def __str__(self) -> str:
-        return (f"study {self.study!r}: {self.total} runs, {self.done} run now, {self.skipped} already stored; "
-                f"{self.failed_total} failed ({self.failed} now); {self.wall_time:.2f} s; store {self.store}")
+        return (
+            f"study {self.study!r}: {self.total} runs, {self.done} run now, {self.skipped} already stored; "
+            f"{self.failed_total} failed ({self.failed} now); {self.wall_time:.2f} s; store {self.store}"
+        )
 
 
 def expand(study: Study) -> list[RunTask]:
@@ -70,9 +72,23 @@ def iter_tasks(study: Study) -> Iterator[RunTask]:
         stopping = tuple(sorted(study.stopping_for(a, p).items()))
         tags = tuple({**p.tags, **a.tags}.items())
         for rep in range(study.repetitions):
-            yield RunTask(study.name, a.label, p.label, rep, a.spec, p.spec, study.seed, stopping, tags,
-                          study.plugins, study.start, study.start_points, study.success_atol,
-                          study.nonfinite, p.x0)
+            yield RunTask(
+                study.name,
+                a.label,
+                p.label,
+                rep,
+                a.spec,
+                p.spec,
+                study.seed,
+                stopping,
+                tags,
+                study.plugins,
+                study.start,
+                study.start_points,
+                study.success_atol,
+                study.nonfinite,
+                p.x0,
+            )
 
 
 class TaskQueue:

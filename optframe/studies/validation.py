@@ -38,8 +38,10 @@ class FieldChecks:
         if value is None:
             self.fail("name", "missing: every study needs a name (it names the store results/<name>.sqlite)")
         elif not isinstance(value, str) or not _NAME.match(value):
-            self.fail("name", f"{value!r} is not a valid study name (letters, digits, '_', '-', '.'; "
-                              "it is used in file names)")
+            self.fail(
+                "name",
+                f"{value!r} is not a valid study name (letters, digits, '_', '-', '.'; it is used in file names)",
+            )
         else:
             return value
         return ""

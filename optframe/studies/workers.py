@@ -26,6 +26,7 @@ from .tasks import RunnerError, RunTask, TaskQueue
 
 WINDOW_PER_WORKER = 4  # chunks in flight per worker: enough to hide latency, bounded memory
 
+
 def run_serial(tasks: Iterable[RunTask], **_: Any) -> Records:
     for task in tasks:
         yield execute_run(task)
@@ -122,8 +123,7 @@ def _terminate(executor: ProcessPoolExecutor) -> None:
             proc.terminate()
 
 
-def run_processes(tasks: Iterable[RunTask], workers: int, plugins: Sequence[str] = (),
-                  **_: Any) -> Records:
+def run_processes(tasks: Iterable[RunTask], workers: int, plugins: Sequence[str] = (), **_: Any) -> Records:
     """Local worker processes; a run that kills its worker is re-run alone and recorded as an error."""
     ctx = _mp_context()
     started = ctx.Event()  # set by the first worker that starts: tells a crash from a failed start
@@ -131,8 +131,9 @@ def run_processes(tasks: Iterable[RunTask], workers: int, plugins: Sequence[str]
     runner = (me, process_identity(me))
 
     def pool(size: int) -> ProcessPoolExecutor:
-        return ProcessPoolExecutor(size, mp_context=ctx, initializer=_init_worker,
-                                   initargs=(tuple(plugins), started, runner))
+        return ProcessPoolExecutor(
+            size, mp_context=ctx, initializer=_init_worker, initargs=(tuple(plugins), started, runner)
+        )
 
     queue = TaskQueue.of(tasks)
     suspects: list[RunTask] = []
@@ -170,11 +171,11 @@ _CRASHED = "the worker process died while running this run (killed, out of memor
 _START_FAILED = (
     "the worker processes died while starting, before any run: a study plugin that cannot be imported in a "
     "fresh interpreter, or a script that calls run_study() without `if __name__ == '__main__':` (worker "
-    "processes import the main script again); see the workers' error above, or use executor='serial'")
+    "processes import the main script again); see the workers' error above, or use executor='serial'"
+)
 
 
-def _drain(submit: Callable[..., Future[list[RunRecord]]], queue: Any, window: int,
-           suspects: list[RunTask]) -> Records:
+def _drain(submit: Callable[..., Future[list[RunRecord]]], queue: Any, window: int, suspects: list[RunTask]) -> Records:
     """Keep ``window`` chunks in flight; on a broken pool, move the in-flight runs to ``suspects``."""
     inflight: dict[Future[list[RunRecord]], list[RunTask]] = {}
     chunker = Chunker()

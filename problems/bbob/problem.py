@@ -21,19 +21,40 @@ from optframe.problem import Problem
 #: COCO's short names of the 24 noiseless functions (the names in COCO's C sources, so
 #: ``bbob:rastrigin`` is f3, the separable Rastrigin, and the rotated one is ``rastrigin_rotated``).
 NAMES: dict[int, str] = {
-    1: "sphere", 2: "ellipsoid", 3: "rastrigin", 4: "bueche_rastrigin", 5: "linear_slope",
-    6: "attractive_sector", 7: "step_ellipsoid", 8: "rosenbrock", 9: "rosenbrock_rotated",
-    10: "ellipsoid_rotated", 11: "discus", 12: "bent_cigar", 13: "sharp_ridge", 14: "different_powers",
-    15: "rastrigin_rotated", 16: "weierstrass", 17: "schaffers", 18: "schaffers_ill_conditioned",
-    19: "griewank_rosenbrock", 20: "schwefel", 21: "gallagher_101_peaks", 22: "gallagher_21_peaks",
-    23: "katsuura", 24: "lunacek_bi_rastrigin",
+    1: "sphere",
+    2: "ellipsoid",
+    3: "rastrigin",
+    4: "bueche_rastrigin",
+    5: "linear_slope",
+    6: "attractive_sector",
+    7: "step_ellipsoid",
+    8: "rosenbrock",
+    9: "rosenbrock_rotated",
+    10: "ellipsoid_rotated",
+    11: "discus",
+    12: "bent_cigar",
+    13: "sharp_ridge",
+    14: "different_powers",
+    15: "rastrigin_rotated",
+    16: "weierstrass",
+    17: "schaffers",
+    18: "schaffers_ill_conditioned",
+    19: "griewank_rosenbrock",
+    20: "schwefel",
+    21: "gallagher_101_peaks",
+    22: "gallagher_21_peaks",
+    23: "katsuura",
+    24: "lunacek_bi_rastrigin",
 }
 
 #: COCO's five function groups (Hansen et al., "Real-parameter black-box optimization
 #: benchmarking: noiseless functions definitions"), function id -> group.
 GROUPS: dict[str, range] = {
-    "separable": range(1, 6), "moderate": range(6, 10), "ill-conditioned": range(10, 15),
-    "multimodal": range(15, 20), "weakly-structured": range(20, 25),
+    "separable": range(1, 6),
+    "moderate": range(6, 10),
+    "ill-conditioned": range(10, 15),
+    "multimodal": range(15, 20),
+    "weakly-structured": range(20, 25),
 }
 
 BOUND = 5.0  # every BBOB function is searched in [-5, 5]^n (its optimum lies in [-4, 4]^n)
@@ -76,16 +97,27 @@ class BBOBProblem(Problem):
         self._coco = cocoex.BareProblem("bbob", function, n, instance)
         self.function, self.instance = function, instance
         self.group = group_of(function)
-        super().__init__(-BOUND, BOUND, n=n, name=f"bbob:f{function}(n={n}, instance={instance})",
-                         f_star=float(self._coco.best_value()),
-                         x_star=np.asarray(self._coco.best_parameter(), dtype=float))
+        super().__init__(
+            -BOUND,
+            BOUND,
+            n=n,
+            name=f"bbob:f{function}(n={n}, instance={instance})",
+            f_star=float(self._coco.best_value()),
+            x_star=np.asarray(self._coco.best_parameter(), dtype=float),
+        )
 
     def _evaluate(self, X: np.ndarray) -> np.ndarray:
         return np.asarray(self._coco(np.ascontiguousarray(X, dtype=float)), dtype=float).reshape(X.shape[0])
 
     def describe(self) -> dict[str, Any]:
-        return {**super().describe(), "suite": "bbob", "function": self.function, "instance": self.instance,
-                "coco_name": NAMES[self.function], "group": self.group}
+        return {
+            **super().describe(),
+            "suite": "bbob",
+            "function": self.function,
+            "instance": self.instance,
+            "coco_name": NAMES[self.function],
+            "group": self.group,
+        }
 
     def __reduce__(self) -> tuple[Any, ...]:  # cocoex's object does not pickle: rebuild from the triple
         return BBOBProblem, (self.function, self.n, self.instance)

@@ -35,10 +35,39 @@ from .valley import DixonPrice, Hump, Rosenbrock
 
 #: Every Hedar problem class, in the order of the data file (alphabetical by id).
 PROBLEM_CLASSES: tuple[type[HedarProblem], ...] = (
-    Ackley, Beale, Bohachevsky1, Bohachevsky2, Bohachevsky3, Booth, Branin, Colville,
-    DixonPrice, Easom, GoldsteinPrice, Griewank, Hartmann3, Hartmann6, Hump, Levy, Matyas,
-    Michalewicz, Perm, Perm0, Powell, PowerSum, Rastrigin, Rosenbrock, Schwefel, Shekel5,
-    Shekel7, Shekel10, Shubert, Sphere, SumSquares, Trid, Zakharov,
+    Ackley,
+    Beale,
+    Bohachevsky1,
+    Bohachevsky2,
+    Bohachevsky3,
+    Booth,
+    Branin,
+    Colville,
+    DixonPrice,
+    Easom,
+    GoldsteinPrice,
+    Griewank,
+    Hartmann3,
+    Hartmann6,
+    Hump,
+    Levy,
+    Matyas,
+    Michalewicz,
+    Perm,
+    Perm0,
+    Powell,
+    PowerSum,
+    Rastrigin,
+    Rosenbrock,
+    Schwefel,
+    Shekel5,
+    Shekel7,
+    Shekel10,
+    Shubert,
+    Sphere,
+    SumSquares,
+    Trid,
+    Zakharov,
 )
 
 #: id -> problem class.
@@ -57,6 +86,9 @@ def _check_complete() -> None:
 _check_complete()
 
 __all__ = [
-    "CLASSES", "FAMILY", "PROBLEM_CLASSES", "HedarProblem",
+    "CLASSES",
+    "FAMILY",
+    "PROBLEM_CLASSES",
+    "HedarProblem",
     *(cls.__name__ for cls in PROBLEM_CLASSES),
 ]

@@ -25,8 +25,13 @@ from optframe.problem import Problem
 
 DATA_FILE = "data/hedar.json"
 
-_BINARY = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
-           ast.Div: operator.truediv, ast.Pow: operator.pow}
+_BINARY = {
+    ast.Add: operator.add,
+    ast.Sub: operator.sub,
+    ast.Mult: operator.mul,
+    ast.Div: operator.truediv,
+    ast.Pow: operator.pow,
+}
 
 
 @lru_cache(maxsize=1)
@@ -251,14 +256,23 @@ class HedarProblem(Problem):
     def describe(self) -> dict[str, Any]:
         """Core metadata plus the Hedar facts (id, family, printed optimum, sources)."""
         out = super().describe()
-        out.update({
-            "hedar_id": self.hedar_id, "title": self.title, "family": self.family,
-            "dims_kind": self.dims_kind, "tabulated_dims": list(self.tabulated_dims),
-            "paper_dims": list(self.paper_dims), "in_paper": self.in_paper,
-            "f_star_hedar_page": self.f_star_hedar_page, "optimum_source": self.optimum_source,
-            "smooth": self.smooth, "gradient_note": self.gradient_note,
-            "hedar_page": self.hedar_page, "hedar_matlab": self.hedar_matlab,
-        })
+        out.update(
+            {
+                "hedar_id": self.hedar_id,
+                "title": self.title,
+                "family": self.family,
+                "dims_kind": self.dims_kind,
+                "tabulated_dims": list(self.tabulated_dims),
+                "paper_dims": list(self.paper_dims),
+                "in_paper": self.in_paper,
+                "f_star_hedar_page": self.f_star_hedar_page,
+                "optimum_source": self.optimum_source,
+                "smooth": self.smooth,
+                "gradient_note": self.gradient_note,
+                "hedar_page": self.hedar_page,
+                "hedar_matlab": self.hedar_matlab,
+            }
+        )
         return out
 
 
@@ -316,8 +330,11 @@ def make_factory(cls: type[HedarProblem]) -> Callable[..., HedarProblem]:
 
 def _summary(cls: type[HedarProblem], info: dict[str, Any]) -> str:
     dims = info["dims"]
-    rule = {"fixed": f"n = {dims.get('n')}", "any": f"any n >= {dims.get('min')}",
-            "multiple_of_4": "n a multiple of 4"}[dims["kind"]]
+    rule = {
+        "fixed": f"n = {dims.get('n')}",
+        "any": f"any n >= {dims.get('min')}",
+        "multiple_of_4": "n a multiple of 4",
+    }[dims["kind"]]
     if dims["kind"] == "fixed":
         known = f"f* = {info['optima'][0]['f_star']!r}"
     elif cls.closed_form_optimum is not HedarProblem.closed_form_optimum:

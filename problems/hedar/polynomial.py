@@ -65,18 +65,26 @@ class Colville(HedarProblem):
     def _evaluate(self, X: np.ndarray) -> np.ndarray:
         x1, x2, x3, x4 = X.T
         a, b = x1 * x1 - x2, x3 * x3 - x4
-        return (100.0 * a * a + (x1 - 1.0) ** 2 + (x3 - 1.0) ** 2 + 90.0 * b * b
-                + 10.1 * ((x2 - 1.0) ** 2 + (x4 - 1.0) ** 2) + 19.8 * (x2 - 1.0) * (x4 - 1.0))
+        return (
+            100.0 * a * a
+            + (x1 - 1.0) ** 2
+            + (x3 - 1.0) ** 2
+            + 90.0 * b * b
+            + 10.1 * ((x2 - 1.0) ** 2 + (x4 - 1.0) ** 2)
+            + 19.8 * (x2 - 1.0) * (x4 - 1.0)
+        )
 
     def _gradient(self, X: np.ndarray) -> np.ndarray:
         x1, x2, x3, x4 = X.T
         a, b = x1 * x1 - x2, x3 * x3 - x4
-        return np.column_stack([
-            400.0 * x1 * a + 2.0 * (x1 - 1.0),
-            -200.0 * a + 20.2 * (x2 - 1.0) + 19.8 * (x4 - 1.0),
-            2.0 * (x3 - 1.0) + 360.0 * x3 * b,
-            -180.0 * b + 20.2 * (x4 - 1.0) + 19.8 * (x2 - 1.0),
-        ])
+        return np.column_stack(
+            [
+                400.0 * x1 * a + 2.0 * (x1 - 1.0),
+                -200.0 * a + 20.2 * (x2 - 1.0) + 19.8 * (x4 - 1.0),
+                2.0 * (x3 - 1.0) + 360.0 * x3 * b,
+                -180.0 * b + 20.2 * (x4 - 1.0) + 19.8 * (x2 - 1.0),
+            ]
+        )
 
 
 class GoldsteinPrice(HedarProblem):

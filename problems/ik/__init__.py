@@ -39,42 +39,110 @@ def default_joints(arm: Arm) -> np.ndarray:
     return lo + 0.3 * (hi - lo)
 
 
-def _problem(arm: Arm, joints: Any = None, pose: Any = None, xyz: Any = None, rot: Any = None, quat: Any = None,
-             release_limits: bool = False, position: PositionMode = "squared", orientation: OrientationMode = "paper",
-             w_rot: float = 1.0, tol_pos: float = TOL_POS, tol_rot: float = TOL_ROT,
-             position_only: bool = False) -> IKProblem:
+def _problem(
+    arm: Arm,
+    joints: Any = None,
+    pose: Any = None,
+    xyz: Any = None,
+    rot: Any = None,
+    quat: Any = None,
+    release_limits: bool = False,
+    position: PositionMode = "squared",
+    orientation: OrientationMode = "paper",
+    w_rot: float = 1.0,
+    tol_pos: float = TOL_POS,
+    tol_rot: float = TOL_ROT,
+    position_only: bool = False,
+) -> IKProblem:
     if joints is None and pose is None and xyz is None:
         joints = default_joints(arm)
     target = make_target(pose, position=xyz, rotation=rot, quaternion=quat, joints=joints, arm=arm)
-    return IKProblem(arm, target, position=position, orientation=orientation, w_rot=w_rot,
-                     release_limits=release_limits, tol_pos=tol_pos, tol_rot=tol_rot, position_only=position_only)
+    return IKProblem(
+        arm,
+        target,
+        position=position,
+        orientation=orientation,
+        w_rot=w_rot,
+        release_limits=release_limits,
+        tol_pos=tol_pos,
+        tol_rot=tol_rot,
+        position_only=position_only,
+    )
 
 
 def _factory(robot: str):
-    def make(joints: Any = None, pose: Any = None, xyz: Any = None, rot: Any = None, quat: Any = None,
-             release_limits: bool = False, position: PositionMode = "squared", orientation: OrientationMode = "paper",
-             w_rot: float = 1.0, tol_pos: float = TOL_POS, tol_rot: float = TOL_ROT,
-             position_only: bool = False) -> IKProblem:
-        return _problem(get_robot(robot), joints, pose, xyz, rot, quat, release_limits, position, orientation,
-                        w_rot, tol_pos, tol_rot, position_only)
+    def make(
+        joints: Any = None,
+        pose: Any = None,
+        xyz: Any = None,
+        rot: Any = None,
+        quat: Any = None,
+        release_limits: bool = False,
+        position: PositionMode = "squared",
+        orientation: OrientationMode = "paper",
+        w_rot: float = 1.0,
+        tol_pos: float = TOL_POS,
+        tol_rot: float = TOL_ROT,
+        position_only: bool = False,
+    ) -> IKProblem:
+        return _problem(
+            get_robot(robot),
+            joints,
+            pose,
+            xyz,
+            rot,
+            quat,
+            release_limits,
+            position,
+            orientation,
+            w_rot,
+            tol_pos,
+            tol_rot,
+            position_only,
+        )
 
     make.__name__ = f"ik_{robot}"
     make.__doc__ = f"IK problem of the catalog robot {robot!r} (see optframe.problems.ik)."
     return make
 
 
-def ik_urdf(file: str, tip: str | None = None, base: str | None = None, continuous_limits: Any = None,
-            joints: Any = None, pose: Any = None, xyz: Any = None, rot: Any = None, quat: Any = None,
-            release_limits: bool = False, position: PositionMode = "squared", orientation: OrientationMode = "paper",
-            w_rot: float = 1.0, tol_pos: float = TOL_POS, tol_rot: float = TOL_ROT,
-            position_only: bool = False) -> IKProblem:
+def ik_urdf(
+    file: str,
+    tip: str | None = None,
+    base: str | None = None,
+    continuous_limits: Any = None,
+    joints: Any = None,
+    pose: Any = None,
+    xyz: Any = None,
+    rot: Any = None,
+    quat: Any = None,
+    release_limits: bool = False,
+    position: PositionMode = "squared",
+    orientation: OrientationMode = "paper",
+    w_rot: float = 1.0,
+    tol_pos: float = TOL_POS,
+    tol_rot: float = TOL_ROT,
+    position_only: bool = False,
+) -> IKProblem:
     """IK problem of the chain ``base`` -> ``tip`` of a URDF file (``ik:urdf(file=..., tip=...)``;
     a relative path is taken from the working directory). The target options are those of
     ``ik:<robot>``; without one, the configuration 30 % into each joint's sampling range.
     """
-    return _problem(urdf_arm(file, base, tip, None if continuous_limits is None else tuple(continuous_limits)),
-                    joints, pose, xyz, rot, quat, release_limits, position, orientation, w_rot, tol_pos, tol_rot,
-                    position_only)
+    return _problem(
+        urdf_arm(file, base, tip, None if continuous_limits is None else tuple(continuous_limits)),
+        joints,
+        pose,
+        xyz,
+        rot,
+        quat,
+        release_limits,
+        position,
+        orientation,
+        w_rot,
+        tol_pos,
+        tol_rot,
+        position_only,
+    )
 
 
 def urdf_arm(file: str, base: str | None = None, tip: str | None = None, continuous_limits: Any = None) -> Arm:
@@ -95,8 +163,28 @@ def _urdf_arm(path: str, stamp: int | None, base: str | None, tip: str | None, c
 FAMILY = {name: _factory(name) for name in robot_names()} | {"urdf": ik_urdf}
 
 __all__ = [
-    "Arm", "FAMILY", "IKBatchResult", "IKProblem", "IKResult", "IKSolution", "IKSolver", "Joint", "PAPER_JOINTS_DEG",
-    "PoseError", "SerialChain",
-    "RotationError", "RotationProjectionWarning", "TOL_POS", "TOL_ROT", "Target", "default_joints", "get_robot",
-    "list_robots", "make_target", "robot_names", "solve_ik", "solve_ik_batch", "wrap_angle",
+    "Arm",
+    "FAMILY",
+    "IKBatchResult",
+    "IKProblem",
+    "IKResult",
+    "IKSolution",
+    "IKSolver",
+    "Joint",
+    "PAPER_JOINTS_DEG",
+    "PoseError",
+    "SerialChain",
+    "RotationError",
+    "RotationProjectionWarning",
+    "TOL_POS",
+    "TOL_ROT",
+    "Target",
+    "default_joints",
+    "get_robot",
+    "list_robots",
+    "make_target",
+    "robot_names",
+    "solve_ik",
+    "solve_ik_batch",
+    "wrap_angle",
 ]

@@ -34,13 +34,16 @@ def eaik_robot(arm: Arm) -> Any:
     except ImportError:
         raise ImportError("method='analytic' needs EAIK: pip install 'optframe[ik]'") from None
     if arm.joints is None or arm.convention != "standard" or not arm.revolute.all():
-        raise ValueError(f"method='analytic' needs a standard-DH arm of revolute joints; {arm.name} is "
-                         f"{arm.describe()['joints']} {arm.convention}")
+        raise ValueError(
+            f"method='analytic' needs a standard-DH arm of revolute joints; {arm.name} is "
+            f"{arm.describe()['joints']} {arm.convention}"
+        )
     J = arm.joints
     bot = DhRobot(np.array([j.alpha for j in J]), np.array([j.a for j in J]), np.array([j.d for j in J]))
     if not bot.hasKnownDecomposition():
-        raise ValueError(f"method='analytic': EAIK has no closed form for {arm.name} (kinematic family "
-                         f"{bot.getKinematicFamily()!r})")
+        raise ValueError(
+            f"method='analytic': EAIK has no closed form for {arm.name} (kinematic family {bot.getKinematicFamily()!r})"
+        )
     offsets = np.array([j.theta for j in J])
     Q = arm.random_configurations(np.random.default_rng(0), 4)
     for q in Q:  # EAIK's DH chain is the arm's without base, tool and offsets

@@ -33,8 +33,17 @@ from .serial_chain import TWO_PI, Joint, SerialChain, _as_transform, cross, dh_c
 if TYPE_CHECKING:
     from os import PathLike
 
-__all__ = ["PRISMATIC_SAMPLE_RANGE", "TWO_PI", "Arm", "Joint", "SerialChain", "cross", "dh_chain",
-           "geometric_jacobian", "wrap_angle"]
+__all__ = [
+    "PRISMATIC_SAMPLE_RANGE",
+    "TWO_PI",
+    "Arm",
+    "Joint",
+    "SerialChain",
+    "cross",
+    "dh_chain",
+    "geometric_jacobian",
+    "wrap_angle",
+]
 
 #: Sampling half-range (m) for a prismatic joint without limits.
 PRISMATIC_SAMPLE_RANGE = 1.0
@@ -139,8 +148,9 @@ class Arm:
         return cls(chain=chain, **kw)
 
     @classmethod
-    def from_urdf(cls, urdf: str | PathLike[str], base_link: str | None = None, tip_link: str | None = None,
-                  **kw: Any) -> Arm:
+    def from_urdf(
+        cls, urdf: str | PathLike[str], base_link: str | None = None, tip_link: str | None = None, **kw: Any
+    ) -> Arm:
         """An arm from a URDF file or string: the chain from ``base_link`` (default: the
         root) to ``tip_link`` (default: the only leaf). See :func:`.urdf.arm_from_urdf`.
         """
@@ -181,7 +191,7 @@ class Arm:
             self._W0 = self.base
             self._end_T = ch.fixed[-1] @ self.tool
         self._has_end = not np.array_equal(self._end_T, np.eye(4))
-        self._Mc = np.where(rev, Mc, 0.0)[:, None]       # (n, 1, 4, 4), broadcast over k
+        self._Mc = np.where(rev, Mc, 0.0)[:, None]  # (n, 1, 4, 4), broadcast over k
         self._Ms = np.where(rev, Ms, 0.0)[:, None]
         self._Md = np.where(rev, 0.0, Md)[:, None]
         self._M1 = M1[:, None]
@@ -198,8 +208,14 @@ class Arm:
 
     def replace(self, **changes: Any) -> Arm:
         """A copy with some constructor arguments changed (joints or chain, base, tool, name, ...)."""
-        kw: dict[str, Any] = dict(convention=self.convention, base=self.base, tool=self.tool, name=self.name,
-                                  source=self.source, max_solutions=self.max_solutions)
+        kw: dict[str, Any] = dict(
+            convention=self.convention,
+            base=self.base,
+            tool=self.tool,
+            name=self.name,
+            source=self.source,
+            max_solutions=self.max_solutions,
+        )
         if "chain" not in changes and ("joints" in changes or self.joints is not None):
             kw["joints"] = self.joints
         else:
@@ -340,7 +356,9 @@ class Arm:
 
     def describe(self) -> dict[str, Any]:
         return {
-            "name": self.name, "dof": self.n, "convention": self.convention,
+            "name": self.name,
+            "dof": self.n,
+            "convention": self.convention,
             "joints": "".join("R" if r else "P" for r in self.revolute),
             "limits": bool(np.isfinite(self.lower).any() or np.isfinite(self.upper).any()),
             "source": self.source,

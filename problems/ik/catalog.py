@@ -60,9 +60,16 @@ def list_robots() -> list[dict[str, Any]]:
     for name in robot_names():
         entry = _catalog()[name]
         arm = get_robot(name)
-        rows.append({"name": name, "dof": arm.n, "joints": arm.describe()["joints"],
-                     "convention": arm.convention, "title": entry.get("title", ""),
-                     "source": entry.get("source", "")})
+        rows.append(
+            {
+                "name": name,
+                "dof": arm.n,
+                "joints": arm.describe()["joints"],
+                "convention": arm.convention,
+                "title": entry.get("title", ""),
+                "source": entry.get("source", ""),
+            }
+        )
     return rows
 
 
@@ -75,12 +82,27 @@ def arm_from_dict(entry: dict[str, Any], name: str | None = None) -> Arm:
         kind = j.get("type", "revolute")
         lo, hi = (-math.inf, math.inf) if j.get("limits") is None else j["limits"]
         scale = limit if kind == "revolute" else 1.0
-        joints.append(Joint(a=float(j.get("a", 0.0)), alpha=angle * float(j.get("alpha", 0.0)),
-                            d=float(j.get("d", 0.0)), theta=angle * float(j.get("theta", 0.0)), kind=kind,
-                            lower=scale * float(lo), upper=scale * float(hi), name=j.get("name", f"q{i + 1}")))
-    return Arm(joints, convention=entry.get("convention", "standard"), base=_transform(entry.get("base")),
-               tool=_transform(entry.get("tool")), name=name or entry.get("name", "arm"),
-               source=entry.get("source", ""), max_solutions=entry.get("max_solutions"))
+        joints.append(
+            Joint(
+                a=float(j.get("a", 0.0)),
+                alpha=angle * float(j.get("alpha", 0.0)),
+                d=float(j.get("d", 0.0)),
+                theta=angle * float(j.get("theta", 0.0)),
+                kind=kind,
+                lower=scale * float(lo),
+                upper=scale * float(hi),
+                name=j.get("name", f"q{i + 1}"),
+            )
+        )
+    return Arm(
+        joints,
+        convention=entry.get("convention", "standard"),
+        base=_transform(entry.get("base")),
+        tool=_transform(entry.get("tool")),
+        name=name or entry.get("name", "arm"),
+        source=entry.get("source", ""),
+        max_solutions=entry.get("max_solutions"),
+    )
 
 
 def _unit(unit: str) -> float:
@@ -98,7 +120,10 @@ def _transform(spec: dict[str, Any] | None) -> np.ndarray | None:
     roll, pitch, yaw = np.radians(spec.get("rpy", [0.0, 0.0, 0.0]))
     cr, sr, cp, sp, cy, sy = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch), np.cos(yaw), np.sin(yaw)
     T = np.eye(4)
-    T[:3, :3] = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]]) @ np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]]) \
+    T[:3, :3] = (
+        np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+        @ np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
         @ np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    )
     T[:3, 3] = spec.get("xyz", [0.0, 0.0, 0.0])
     return T

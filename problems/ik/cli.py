@@ -33,9 +33,11 @@ from .targets import make_target
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``ik`` command to an argparse ``subparsers`` (``func`` returns the exit code)."""
-    p = subparsers.add_parser("ik", help="inverse kinematics of a catalog robot",
-                              description="Solve the inverse kinematics of a catalog robot; "
-                                          "solutions print in degrees with their errors.")
+    p = subparsers.add_parser(
+        "ik",
+        help="inverse kinematics of a catalog robot",
+        description="Solve the inverse kinematics of a catalog robot; solutions print in degrees with their errors.",
+    )
     add_arguments(p)
     p.set_defaults(func=run)
     return p
@@ -47,27 +49,41 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--base", metavar="LINK", help="with --urdf: the chain's base link (default: the root link)")
     p.add_argument("--tip", metavar="LINK", help="with --urdf: the chain's tip link (default: the only leaf)")
     p.add_argument("--list", action="store_true", help="list the robots of the catalog and exit")
-    p.add_argument("--pose", type=float, nargs=3, metavar=("X", "Y", "Z"),
-                   help="target position (m); the target orientation is the identity unless --rot or --quat is "
-                        "given (or --position-only)")
+    p.add_argument(
+        "--pose",
+        type=float,
+        nargs=3,
+        metavar=("X", "Y", "Z"),
+        help="target position (m); the target orientation is the identity unless --rot or --quat is "
+        "given (or --position-only)",
+    )
     rot = p.add_mutually_exclusive_group()
     rot.add_argument("--rot", type=float, nargs=9, metavar="R", help="target rotation R11 R12 ... R33 (row by row)")
-    rot.add_argument("--quat", type=float, nargs=4, metavar=("W", "X", "Y", "Z"),
-                     help="target rotation as a quaternion")
-    rot.add_argument("--position-only", action="store_true",
-                     help="reach the target position with any orientation (the angle is still reported)")
+    rot.add_argument(
+        "--quat", type=float, nargs=4, metavar=("W", "X", "Y", "Z"), help="target rotation as a quaternion"
+    )
+    rot.add_argument(
+        "--position-only",
+        action="store_true",
+        help="reach the target position with any orientation (the angle is still reported)",
+    )
     p.add_argument("--from-joints", type=float, nargs="+", metavar="T", help="target = FK of these joint values")
     p.add_argument("--radians", action="store_true", help="--from-joints values are radians (default degrees)")
     p.add_argument("--all", action="store_true", help="find all distinct solutions")
-    p.add_argument("--method", default=DEFAULT_METHOD,
-                   help=f"'{DEFAULT_METHOD}' (default) or an optframe spec, e.g. 'em>lm'")
+    p.add_argument(
+        "--method", default=DEFAULT_METHOD, help=f"'{DEFAULT_METHOD}' (default) or an optframe spec, e.g. 'em>lm'"
+    )
     p.add_argument("--release-limits", action="store_true", help="ignore revolute joint limits")
     p.add_argument("--seed", type=int, default=None, help="random seed (default: fresh entropy)")
     p.add_argument("--restarts", type=int, default=None, help="starts (auto) or chain runs (other methods)")
     p.add_argument("--tol-pos", type=float, default=TOL_POS, help=f"position tolerance in m (default {TOL_POS:g})")
     p.add_argument("--tol-rot", type=float, default=TOL_ROT, help=f"orientation tolerance in rad (default {TOL_ROT:g})")
-    p.add_argument("--orientation", choices=["frame", "paper"], default="frame",
-                   help="orientation term of the objective for non-default methods")
+    p.add_argument(
+        "--orientation",
+        choices=["frame", "paper"],
+        default="frame",
+        help="orientation term of the objective for non-default methods",
+    )
     p.add_argument("--plot", metavar="FILE.png", help="draw the arm in each solution (matplotlib)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
 
@@ -81,9 +97,19 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         _check_plot_path(args.plot)
     target = _target(args, arm)
-    result = solve_ik(arm, target, method=args.method, seed=args.seed, tol_pos=args.tol_pos, tol_rot=args.tol_rot,
-                      restarts=args.restarts, all_solutions=args.all, release_limits=args.release_limits,
-                      orientation=args.orientation, position_only=args.position_only)
+    result = solve_ik(
+        arm,
+        target,
+        method=args.method,
+        seed=args.seed,
+        tol_pos=args.tol_pos,
+        tol_rot=args.tol_rot,
+        restarts=args.restarts,
+        all_solutions=args.all,
+        release_limits=args.release_limits,
+        orientation=args.orientation,
+        position_only=args.position_only,
+    )
     assert isinstance(result, IKResult)  # (one Target in, one result out)
     print(json.dumps(result_to_dict(result), indent=1) if args.json else result)
     if args.plot:
@@ -138,14 +164,26 @@ def _target(args: argparse.Namespace, arm: Any) -> Any:
 def result_to_dict(result: IKResult) -> dict[str, Any]:
     q_deg = result.q_deg  # None exactly when result.q is
     return {
-        "robot": result.arm, "success": result.success, "message": result.message, "method": result.method,
-        "time_s": result.time, "starts": result.starts,
+        "robot": result.arm,
+        "success": result.success,
+        "message": result.message,
+        "method": result.method,
+        "time_s": result.time,
+        "starts": result.starts,
         "q_deg": None if q_deg is None else q_deg.tolist(),
-        "position_error_m": result.position_error, "rotation_error_rad": result.rotation_error,
+        "position_error_m": result.position_error,
+        "rotation_error_rad": result.rotation_error,
         "inside_limits": result.inside_limits,
-        "solutions": [{"q_deg": s.q_deg.tolist(), "position_error_m": s.position_error,
-                       "rotation_error_rad": s.rotation_error, "inside_limits": s.inside_limits,
-                       "within_arm_limits": s.within_arm_limits} for s in result.solutions],
+        "solutions": [
+            {
+                "q_deg": s.q_deg.tolist(),
+                "position_error_m": s.position_error,
+                "rotation_error_rad": s.rotation_error,
+                "inside_limits": s.inside_limits,
+                "within_arm_limits": s.within_arm_limits,
+            }
+            for s in result.solutions
+        ],
     }
 
 

@@ -140,9 +140,28 @@ KERNEL_MODULES = (engine_kernels, engine_lm, engine_search)
 # Before any kernel runs (numba loads a cached kernel at its first call): see engine_cache.
 guard_kernel_cache(KERNEL_MODULES)
 
-__all__ = ["BUDGET", "COUNT_REACHED", "DEDUP_TOL", "KERNEL_MODULES", "N_OPTIONS", "SATURATED", "SOLVED",
-           "STALL_RULE", "STATIONARY", "TIMED_OUT", "CompiledLM", "Outcome", "chain_arrays", "fk_many",
-           "jacobian_many", "seed_int", "seed_words", "solve_first", "solve_many", "solve_one"]
+__all__ = [
+    "BUDGET",
+    "COUNT_REACHED",
+    "DEDUP_TOL",
+    "KERNEL_MODULES",
+    "N_OPTIONS",
+    "SATURATED",
+    "SOLVED",
+    "STALL_RULE",
+    "STATIONARY",
+    "TIMED_OUT",
+    "CompiledLM",
+    "Outcome",
+    "chain_arrays",
+    "fk_many",
+    "jacobian_many",
+    "seed_int",
+    "seed_words",
+    "solve_first",
+    "solve_many",
+    "solve_one",
+]
 
 
 @dataclass
@@ -224,10 +243,25 @@ class CompiledLM:
         Errors (m and rad) to which a converged start is driven.
     """
 
-    def __init__(self, arm: Arm, *, keep: int = 4, screen: int = 8, max_iter: int = 15, w_rot: float = 0.2,
-                 release_limits: bool = False, lam0: float = 0.05, lam_down: float = 0.25, lam_up: float = 8.0,
-                 mu_floor: float = 1e-6, mu_max: float = 1e4, fail_repeat: int = 20, fail_rtol: float = 0.01,
-                 patience: int = 200, polish: float = 1e-10):
+    def __init__(
+        self,
+        arm: Arm,
+        *,
+        keep: int = 4,
+        screen: int = 8,
+        max_iter: int = 15,
+        w_rot: float = 0.2,
+        release_limits: bool = False,
+        lam0: float = 0.05,
+        lam_down: float = 0.25,
+        lam_up: float = 8.0,
+        mu_floor: float = 1e-6,
+        mu_max: float = 1e4,
+        fail_repeat: int = 20,
+        fail_rtol: float = 0.01,
+        patience: int = 200,
+        polish: float = 1e-10,
+    ):
         if keep < 1 or max_iter < 1:
             raise ValueError(f"keep and max_iter must be positive, got keep={keep!r}, max_iter={max_iter!r}")
         if not (w_rot >= 0 and math.isfinite(w_rot)):  # 0: position only
@@ -249,9 +283,24 @@ class CompiledLM:
         self.lim = np.array([self.lower, self.upper, self.periodic, lo, hi - lo], dtype=float)
         opt = np.zeros(N_OPTIONS)
         opt[[O_W, O_LAM0, O_LAM_DOWN, O_LAM_UP, O_FLOOR, O_MU_MAX, O_MAX_ITER, O_SCREEN, O_KEEP]] = (
-            w_rot, lam0, lam_down, lam_up, mu_floor, mu_max, max_iter, screen, keep)
+            w_rot,
+            lam0,
+            lam_down,
+            lam_up,
+            mu_floor,
+            mu_max,
+            max_iter,
+            screen,
+            keep,
+        )
         opt[[O_FAIL_REPEAT, O_FAIL_RTOL, O_PATIENCE, O_POLISH_POS, O_POLISH_ROT, O_POLISH_ITER]] = (
-            fail_repeat, fail_rtol, patience, polish, polish, 25)
+            fail_repeat,
+            fail_rtol,
+            patience,
+            polish,
+            polish,
+            25,
+        )
         self._opt = opt
 
     @property
@@ -259,9 +308,18 @@ class CompiledLM:
         """``(lower, span)`` of the box random starts are drawn from."""
         return self._sample_lo.copy(), self._sample_span.copy()
 
-    def options(self, *, tol_pos: float, tol_rot: float, max_starts: int, all_solutions: bool = False,
-                max_solutions: int | None = None, deadline: float = math.inf, screen: int | None = None,
-                polish: float | None = None) -> np.ndarray:
+    def options(
+        self,
+        *,
+        tol_pos: float,
+        tol_rot: float,
+        max_starts: int,
+        all_solutions: bool = False,
+        max_solutions: int | None = None,
+        deadline: float = math.inf,
+        screen: int | None = None,
+        polish: float | None = None,
+    ) -> np.ndarray:
         """The option vector of one call."""
         opt = self._opt.copy()
         opt[O_TOL_POS], opt[O_TOL_ROT], opt[O_MAX_STARTS] = tol_pos, tol_rot, max_starts
@@ -284,23 +342,48 @@ class CompiledLM:
             raise ValueError(f"x0 must be {self.n} finite joint values, got {x.tolist()}")
         return x
 
-    def solve(self, Td: np.ndarray, seed: SeedLike, *, tol_pos: float = 1e-6, tol_rot: float = 1e-6,
-              max_starts: int = 400, all_solutions: bool = False, max_solutions: int | None = None,
-              max_time: float | None = None, x0: Any = None) -> Outcome:
+    def solve(
+        self,
+        Td: np.ndarray,
+        seed: SeedLike,
+        *,
+        tol_pos: float = 1e-6,
+        tol_rot: float = 1e-6,
+        max_starts: int = 400,
+        all_solutions: bool = False,
+        max_solutions: int | None = None,
+        max_time: float | None = None,
+        x0: Any = None,
+    ) -> Outcome:
         """Solve one pose ``Td (4, 4)``: the first solution, or all of them (``all_solutions``:
         stopped by ``max_solutions``, the saturation rule or ``max_starts``).
         """
         deadline = math.inf if max_time is None else time.perf_counter() + max_time
-        opt = self.options(tol_pos=tol_pos, tol_rot=tol_rot, max_starts=max_starts, all_solutions=all_solutions,
-                           max_solutions=max_solutions, deadline=deadline,
-                           screen=0 if all_solutions else None)  # diverse starts find more basins
+        opt = self.options(
+            tol_pos=tol_pos,
+            tol_rot=tol_rot,
+            max_starts=max_starts,
+            all_solutions=all_solutions,
+            max_solutions=max_solutions,
+            deadline=deadline,
+            screen=0 if all_solutions else None,
+        )  # diverse starts find more basins
         cap = (max_solutions or 64) if all_solutions else 1
-        sols, errs, best, st = solve_one(self.K, self.lim, opt, _kernel_array(Td),
-                                         seed_words(seed, 1)[0], self._x0(x0), cap)
-        out = Outcome(solutions=list(sols), errors=[(float(a), float(b)) for a, b in errs], best_q=best,
-                      best_E=float(st[4]), starts=int(st[1]), iterations=int(st[2]), reason=int(st[3]))
+        sols, errs, best, st = solve_one(
+            self.K, self.lim, opt, _kernel_array(Td), seed_words(seed, 1)[0], self._x0(x0), cap
+        )
+        out = Outcome(
+            solutions=list(sols),
+            errors=[(float(a), float(b)) for a, b in errs],
+            best_q=best,
+            best_E=float(st[4]),
+            starts=int(st[1]),
+            iterations=int(st[2]),
+            reason=int(st[3]),
+        )
         out.evaluations = out.iterations + (out.starts // max(self.keep, 1)) * (
-            self.screen if self.screen > self.keep and not all_solutions else 0)
+            self.screen if self.screen > self.keep and not all_solutions else 0
+        )
         return out
 
     def first(self, Td: np.ndarray, seed: SeedLike, opt: np.ndarray, canon: bool) -> np.ndarray:
@@ -313,14 +396,16 @@ class CompiledLM:
         solve_first(self.K, self.lim, opt, Td, word, canon, out)
         return out
 
-    def solve_many(self, Td: np.ndarray, seed: SeedLike, *, tol_pos: float = 1e-6, tol_rot: float = 1e-6,
-                   max_starts: int = 400) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def solve_many(
+        self, Td: np.ndarray, seed: SeedLike, *, tol_pos: float = 1e-6, tol_rot: float = 1e-6, max_starts: int = 400
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """First solutions of ``Td (k, 4, 4)`` on all numba threads: ``(Q (k, n), errors (k, 2)
         from the engine (nan where nothing converged), stats (k, 5))``.
         """
         k = Td.shape[0]
         opt = self.options(tol_pos=tol_pos, tol_rot=tol_rot, max_starts=max_starts)
         Q, errs, stats = np.empty((k, self.n)), np.empty((k, 2)), np.empty((k, 5))
-        solve_many(self.K, self.lim, opt, _kernel_array(Td), seed_words(seed, k),
-                   np.full((k, self.n), np.nan), Q, errs, stats)
+        solve_many(
+            self.K, self.lim, opt, _kernel_array(Td), seed_words(seed, k), np.full((k, self.n), np.nan), Q, errs, stats
+        )
         return Q, errs, stats

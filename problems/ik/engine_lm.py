@@ -17,9 +17,29 @@ from .engine_kernels import _chain, _jacobian, _pose_error
 STATIONARY = 1e-10
 
 # Option vector layout (floats; the counts are whole numbers stored as floats).
-(O_TOL_POS, O_TOL_ROT, O_W, O_LAM0, O_LAM_DOWN, O_LAM_UP, O_FLOOR, O_MU_MAX, O_MAX_ITER, O_SCREEN, O_KEEP,
- O_MAX_STARTS, O_POLISH_POS, O_POLISH_ROT, O_FAIL_REPEAT, O_FAIL_RTOL, O_ALL, O_PATIENCE, O_MAX_SOL,
- O_DEADLINE, O_POLISH_ITER) = range(21)
+(
+    O_TOL_POS,
+    O_TOL_ROT,
+    O_W,
+    O_LAM0,
+    O_LAM_DOWN,
+    O_LAM_UP,
+    O_FLOOR,
+    O_MU_MAX,
+    O_MAX_ITER,
+    O_SCREEN,
+    O_KEEP,
+    O_MAX_STARTS,
+    O_POLISH_POS,
+    O_POLISH_ROT,
+    O_FAIL_REPEAT,
+    O_FAIL_RTOL,
+    O_ALL,
+    O_PATIENCE,
+    O_MAX_SOL,
+    O_DEADLINE,
+    O_POLISH_ITER,
+) = range(21)
 N_OPTIONS = 21
 
 
@@ -35,20 +55,25 @@ def _workspace(n, group):
     buf = np.zeros(64 + n * (23 + n) + group * (n + 1))
     T = buf[:48].reshape((3, 4, 4))
     o = 48
-    Z = buf[o:o + 3 * n].reshape((n, 3))
-    P = buf[o + 3 * n:o + 6 * n].reshape((n, 3))
-    J = buf[o + 6 * n:o + 12 * n].reshape((6, n))
-    Jt = buf[o + 12 * n:o + 18 * n].reshape((6, n))
+    Z = buf[o : o + 3 * n].reshape((n, 3))
+    P = buf[o + 3 * n : o + 6 * n].reshape((n, 3))
+    J = buf[o + 6 * n : o + 12 * n].reshape((6, n))
+    Jt = buf[o + 12 * n : o + 18 * n].reshape((6, n))
     o += 18 * n
-    H = buf[o:o + n * n].reshape((n, n))
+    H = buf[o : o + n * n].reshape((n, n))
     o += n * n
-    g, dq, qt, q0, q = buf[o:o + n], buf[o + n:o + 2 * n], buf[o + 2 * n:o + 3 * n], buf[o + 3 * n:o + 4 * n], \
-        buf[o + 4 * n:o + 5 * n]
+    g, dq, qt, q0, q = (
+        buf[o : o + n],
+        buf[o + n : o + 2 * n],
+        buf[o + 2 * n : o + 3 * n],
+        buf[o + 3 * n : o + 4 * n],
+        buf[o + 4 * n : o + 5 * n],
+    )
     o += 5 * n
-    e, et, err_t, err = buf[o:o + 6], buf[o + 6:o + 12], buf[o + 12:o + 14], buf[o + 14:o + 16]
+    e, et, err_t, err = buf[o : o + 6], buf[o + 6 : o + 12], buf[o + 12 : o + 14], buf[o + 14 : o + 16]
     o += 16
-    cand = buf[o:o + group * n].reshape((group, n))
-    score = buf[o + group * n:o + group * (n + 1)]
+    cand = buf[o : o + group * n].reshape((group, n))
+    score = buf[o + group * n : o + group * (n + 1)]
     return (T, Z, P, J, e, H, g, dq, qt, Jt, et, err_t), q0, cand, score, q, err
 
 

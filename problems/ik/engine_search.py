@@ -187,7 +187,8 @@ def _solve_one(K, lim, opt, Td, seed, x0, sols, sol_err, best_q, stats):
                 best_E = E
                 best_q[:] = q
             n_sol, since_new, stall_E, stall_count, reason = _book_start(
-                opt, status, E, q, err, K[1], sols, sol_err, n_sol, since_new, stall_E, stall_count)
+                opt, status, E, q, err, K[1], sols, sol_err, n_sol, since_new, stall_E, stall_count
+            )
             if reason == BUDGET and timed and _now() > deadline:
                 reason = TIMED_OUT
             if reason != BUDGET:
@@ -205,8 +206,8 @@ def solve_many(K, lim, opt, Td, seeds, X0, Q, status, stats):
     k = Td.shape[0]
     n = X0.shape[1]
     for j in prange(k):
-        sols = Q[j:j + 1]  # (the solution goes straight to its row)
-        sol_err = status[j:j + 1]
+        sols = Q[j : j + 1]  # (the solution goes straight to its row)
+        sol_err = status[j : j + 1]
         best = np.empty(n)
         _solve_one(K, lim, opt, Td[j], seeds[j], X0[j], sols, sol_err, best, stats[j])
         if stats[j, 0] == 0:
@@ -243,9 +244,9 @@ def solve_first(K, lim, opt, Td, seed, canon, out):
     if out[n + 6] == 0.0:
         return
     buf = np.full(2 * n + 5, np.nan)  # the closest pose, an absent x0, the stats
-    best, x0, st = buf[:n], buf[n:2 * n], buf[2 * n:]
+    best, x0, st = buf[:n], buf[n : 2 * n], buf[2 * n :]
     q = out[:n]
-    _solve_one(K, lim, opt, Td, np.uint64(seed), x0, q.reshape((1, n)), out[n:n + 2].reshape((1, 2)), best, st)
+    _solve_one(K, lim, opt, Td, np.uint64(seed), x0, q.reshape((1, n)), out[n : n + 2].reshape((1, 2)), best, st)
     if st[0] == 0:
         q[:] = best
     inside = 1.0
@@ -273,6 +274,9 @@ def _rigid(T):
             d = T[0, a] * T[0, b] + T[1, a] * T[1, b] + T[2, a] * T[2, b] - (1.0 if a == b else 0.0)
             if abs(d) > 1e-12:
                 return False
-    det = (T[0, 0] * (T[1, 1] * T[2, 2] - T[1, 2] * T[2, 1]) - T[0, 1] * (T[1, 0] * T[2, 2] - T[1, 2] * T[2, 0])
-           + T[0, 2] * (T[1, 0] * T[2, 1] - T[1, 1] * T[2, 0]))
+    det = (
+        T[0, 0] * (T[1, 1] * T[2, 2] - T[1, 2] * T[2, 1])
+        - T[0, 1] * (T[1, 0] * T[2, 2] - T[1, 2] * T[2, 0])
+        + T[0, 2] * (T[1, 0] * T[2, 1] - T[1, 1] * T[2, 0])
+    )
     return det > 0.0

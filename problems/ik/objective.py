@@ -243,8 +243,9 @@ class IKProblem(Problem):
 
     def _need_squared(self) -> None:
         if self.position_mode != "squared":
-            raise NotImplementedError(f"{self.name}: residuals need position='squared' "
-                                      "(Eq. 1's norm is not a sum of squares)")
+            raise NotImplementedError(
+                f"{self.name}: residuals need position='squared' (Eq. 1's norm is not a sum of squares)"
+            )
 
     # ----------------------------------------------------------------- CCD hook
     def ccd_update(self, x: np.ndarray, i: int) -> float:
@@ -267,8 +268,8 @@ class IKProblem(Problem):
         z, p, Ph = Z[0, i], P[0, i], T[0, :3, 3]
         if not self.arm.revolute[i]:
             return float(np.clip(x[i] + z @ (self._Pd - Ph), self.lower[i], self.upper[i]))
-        U = np.vstack([self._Pd - p, self._Rd.T])            # u_k rows
-        V = np.vstack([Ph - p, T[0, :3, :3].T])               # v_k rows
+        U = np.vstack([self._Pd - p, self._Rd.T])  # u_k rows
+        V = np.vstack([Ph - p, T[0, :3, :3].T])  # v_k rows
         w = np.array([1.0, self.w_rot, self.w_rot, self.w_rot])
         uz, vz = U @ z, V @ z
         A = np.sum(w * (np.einsum("ij,ij->i", U, V) - uz * vz))
@@ -317,9 +318,14 @@ class IKProblem(Problem):
         T = self.arm.fk(x)
         dots = np.einsum("ij,kij->kj", self._Rd, T[:, :3, :3])
         paper_e = pos + np.sum((dots - 1.0) ** 2, axis=1)
-        return {"position_error": float(pos[0]), "angle_error": float(rot[0]),
-                "angle_error_deg": float(np.degrees(rot[0])), "inside_limits": bool(inside[0]),
-                "within_arm_limits": bool(within_arm_limits(self.arm, x)[0]), "paper_e": float(paper_e[0])}
+        return {
+            "position_error": float(pos[0]),
+            "angle_error": float(rot[0]),
+            "angle_error_deg": float(np.degrees(rot[0])),
+            "inside_limits": bool(inside[0]),
+            "within_arm_limits": bool(within_arm_limits(self.arm, x)[0]),
+            "paper_e": float(paper_e[0]),
+        }
 
     def judge(self, x: np.ndarray, fun: float, atol: float | None = None) -> bool:
         """Success: position error <= tol_pos, angle <= tol_rot, inside the limits (``fun`` and
@@ -334,7 +340,14 @@ class IKProblem(Problem):
 
     def describe(self) -> dict[str, Any]:
         d = super().describe()
-        d.update(arm=self.arm.name, position=self.position_mode, orientation=self.orientation_mode,
-                 w_rot=self.w_rot, release_limits=self.release_limits, tol_pos=self.tol_pos, tol_rot=self.tol_rot,
-                 position_only=self.position_only)
+        d.update(
+            arm=self.arm.name,
+            position=self.position_mode,
+            orientation=self.orientation_mode,
+            w_rot=self.w_rot,
+            release_limits=self.release_limits,
+            tol_pos=self.tol_pos,
+            tol_rot=self.tol_rot,
+            position_only=self.position_only,
+        )
         return d

@@ -190,8 +190,14 @@ class SerialChain:
         for i in range(n):
             if math.isnan(lower[i]) or math.isnan(upper[i]) or lower[i] > upper[i]:
                 raise ValueError(f"joint {names[i]!r}: bad limits [{lower[i]}, {upper[i]}]")
-        for field_name, value in (("fixed", fixed), ("axis", axis), ("revolute", rev), ("offset", offset),
-                                  ("lower", lower), ("upper", upper)):
+        for field_name, value in (
+            ("fixed", fixed),
+            ("axis", axis),
+            ("revolute", rev),
+            ("offset", offset),
+            ("lower", lower),
+            ("upper", upper),
+        ):
             object.__setattr__(self, field_name, _readonly(value, value.dtype))
         object.__setattr__(self, "names", names)
 
@@ -215,14 +221,17 @@ def dh_chain(joints: Sequence[Joint], convention: Literal["standard", "modified"
         # The fixed angle of a prismatic joint (the revolute one is the variable's offset).
         rz = np.eye(4) if j.revolute else _rot_z(math.cos(j.theta), math.sin(j.theta))
         dz = j.d if j.revolute else 0.0
-        if convention == "standard":     # A_i = Rz(theta) Tz(d) . Tx(a) Rx(alpha): motion, then F_{i+1}
+        if convention == "standard":  # A_i = Rz(theta) Tz(d) . Tx(a) Rx(alpha): motion, then F_{i+1}
             fixed[i + 1] = (_trans(z=dz) if j.revolute else rz) @ _trans(x=j.a) @ _rot_x(ca, sa)
-        else:                            # A_i = Rx(alpha) Tx(a) . Rz(theta) Tz(d): F_i, then motion
+        else:  # A_i = Rx(alpha) Tx(a) . Rz(theta) Tz(d): F_i, then motion
             fixed[i] = _rot_x(ca, sa) @ _trans(x=j.a) @ (_trans(z=dz) if j.revolute else rz)
     return SerialChain(
-        fixed=fixed, axis=np.tile([0.0, 0.0, 1.0], (n, 1)), revolute=np.array([j.revolute for j in joints]),
+        fixed=fixed,
+        axis=np.tile([0.0, 0.0, 1.0], (n, 1)),
+        revolute=np.array([j.revolute for j in joints]),
         offset=np.array([j.theta if j.revolute else j.d for j in joints]),
-        lower=np.array([j.lower for j in joints]), upper=np.array([j.upper for j in joints]),
+        lower=np.array([j.lower for j in joints]),
+        upper=np.array([j.upper for j in joints]),
         names=tuple(j.name or f"q{i + 1}" for i, j in enumerate(joints)),
     )
 

@@ -50,17 +50,50 @@ from .solver import (
 
 # The parts live in solve_result, solver, solve_methods and solve_batch; this module is their
 # public path (re-exported).
-__all__ = ["DEDUP_TOL", "DEFAULT_CHAIN_RESTARTS", "DEFAULT_METHOD", "DEFAULT_STARTS", "MAX_RESTARTS", "POLISH_TOL",
-           "IKBatchResult", "IKResult", "IKSolution", "IKSolver", "canonical", "check_count",
-           "check_finite_solutions", "check_targets", "check_tolerance", "format_solution", "into_limits",
-           "same_solution", "solve_ik", "solve_ik_batch", "within_arm_limits"]
+__all__ = [
+    "DEDUP_TOL",
+    "DEFAULT_CHAIN_RESTARTS",
+    "DEFAULT_METHOD",
+    "DEFAULT_STARTS",
+    "MAX_RESTARTS",
+    "POLISH_TOL",
+    "IKBatchResult",
+    "IKResult",
+    "IKSolution",
+    "IKSolver",
+    "canonical",
+    "check_count",
+    "check_finite_solutions",
+    "check_targets",
+    "check_tolerance",
+    "format_solution",
+    "into_limits",
+    "same_solution",
+    "solve_ik",
+    "solve_ik_batch",
+    "within_arm_limits",
+]
 
 
-def solve_ik(arm: Arm | str, target: Any, method: str = DEFAULT_METHOD, seed: SeedLike = None, tol_pos: float = TOL_POS,
-             tol_rot: float = TOL_ROT, restarts: int | None = None, *, all_solutions: bool = False,
-             release_limits: bool = False, x0: Any = None, max_time: float | None = None, max_evals: int = 20_000,
-             orientation: OrientationMode = "frame", position: PositionMode = "squared", w_rot: float = 1.0,
-             position_only: bool = False) -> IKResult | IKBatchResult:
+def solve_ik(
+    arm: Arm | str,
+    target: Any,
+    method: str = DEFAULT_METHOD,
+    seed: SeedLike = None,
+    tol_pos: float = TOL_POS,
+    tol_rot: float = TOL_ROT,
+    restarts: int | None = None,
+    *,
+    all_solutions: bool = False,
+    release_limits: bool = False,
+    x0: Any = None,
+    max_time: float | None = None,
+    max_evals: int = 20_000,
+    orientation: OrientationMode = "frame",
+    position: PositionMode = "squared",
+    w_rot: float = 1.0,
+    position_only: bool = False,
+) -> IKResult | IKBatchResult:
     """Solve the inverse kinematics of ``arm`` for ``target``.
 
     Parameters
@@ -106,20 +139,54 @@ def solve_ik(arm: Arm | str, target: Any, method: str = DEFAULT_METHOD, seed: Se
         A tolerance, count or time not finite and positive (named in the message); all_solutions on a redundant arm.
     """
     # The common call (a pose array, default options) inline to the cached solver: the per-call cost is the floor.
-    if (type(target) is np.ndarray and target.shape == (4, 4) and method == DEFAULT_METHOD and restarts is None
-            and tol_pos == TOL_POS and tol_rot == TOL_ROT and not (all_solutions or position_only) and max_time is None
-            and x0 is None and max_evals == 20_000 and isinstance(arm, Arm)
-            and (solver := default_solver(arm, bool(release_limits))) is not None
-            and (res := solver._solve_fast(target, seed, time.perf_counter())) is not None):
+    if (
+        type(target) is np.ndarray
+        and target.shape == (4, 4)
+        and method == DEFAULT_METHOD
+        and restarts is None
+        and tol_pos == TOL_POS
+        and tol_rot == TOL_ROT
+        and not (all_solutions or position_only)
+        and max_time is None
+        and x0 is None
+        and max_evals == 20_000
+        and isinstance(arm, Arm)
+        and (solver := default_solver(arm, bool(release_limits))) is not None
+        and (res := solver._solve_fast(target, seed, time.perf_counter())) is not None
+    ):
         return res
-    arm, tol_pos, tol_rot, restarts, max_evals, max_time = _checked(arm, tol_pos, tol_rot, restarts, max_evals,
-                                                                    max_time, position_only)
-    return _dispatch(arm, target, method, seed, tol_pos, tol_rot, restarts, all_solutions, release_limits, x0,
-                     max_time, max_evals, orientation, position, w_rot, position_only)
+    arm, tol_pos, tol_rot, restarts, max_evals, max_time = _checked(
+        arm, tol_pos, tol_rot, restarts, max_evals, max_time, position_only
+    )
+    return _dispatch(
+        arm,
+        target,
+        method,
+        seed,
+        tol_pos,
+        tol_rot,
+        restarts,
+        all_solutions,
+        release_limits,
+        x0,
+        max_time,
+        max_evals,
+        orientation,
+        position,
+        w_rot,
+        position_only,
+    )
 
 
-def _checked(arm: Arm | str, tol_pos: float, tol_rot: float, restarts: int | None, max_evals: int,
-             max_time: float | None, position_only: bool) -> tuple[Arm, float, float, int | None, int, float | None]:
+def _checked(
+    arm: Arm | str,
+    tol_pos: float,
+    tol_rot: float,
+    restarts: int | None,
+    max_evals: int,
+    max_time: float | None,
+    position_only: bool,
+) -> tuple[Arm, float, float, int | None, int, float | None]:
     """The arm and the validated tolerances, counts and time limit of :func:`solve_ik` (one-line errors)."""
     arm = get_robot(arm)
     tol_pos = check_tolerance("tol_pos", tol_pos, "m")
@@ -135,25 +202,70 @@ def _checked(arm: Arm | str, tol_pos: float, tol_rot: float, restarts: int | Non
     return arm, tol_pos, tol_rot, restarts, max_evals, max_time
 
 
-def _dispatch(arm: Arm, target: Any, method: str, seed: SeedLike, tol_pos: float, tol_rot: float,
-              restarts: int | None, all_solutions: bool, release_limits: bool, x0: Any, max_time: float | None,
-              max_evals: int, orientation: OrientationMode, position: PositionMode, w_rot: float,
-              position_only: bool) -> IKResult | IKBatchResult:
+def _dispatch(
+    arm: Arm,
+    target: Any,
+    method: str,
+    seed: SeedLike,
+    tol_pos: float,
+    tol_rot: float,
+    restarts: int | None,
+    all_solutions: bool,
+    release_limits: bool,
+    x0: Any,
+    max_time: float | None,
+    max_evals: int,
+    orientation: OrientationMode,
+    position: PositionMode,
+    w_rot: float,
+    position_only: bool,
+) -> IKResult | IKBatchResult:
     """The checked call to its path: the batch, the analytic method, the default method or a chain."""
     if isinstance(target, np.ndarray) and target.ndim == 3:
         if method != DEFAULT_METHOD or all_solutions or x0 is not None or max_time is not None:
-            raise ValueError("many targets (a (k, 4, 4) array) are solved by method='auto' for one solution each, "
-                             "without all_solutions, x0 or max_time")
-        return solve_ik_batch(arm, target, seed=seed, tol_pos=tol_pos, tol_rot=tol_rot, restarts=restarts,
-                              release_limits=release_limits, position_only=position_only)
+            raise ValueError(
+                "many targets (a (k, 4, 4) array) are solved by method='auto' for one solution each, "
+                "without all_solutions, x0 or max_time"
+            )
+        return solve_ik_batch(
+            arm,
+            target,
+            seed=seed,
+            tol_pos=tol_pos,
+            tol_rot=tol_rot,
+            restarts=restarts,
+            release_limits=release_limits,
+            position_only=position_only,
+        )
     if method == "analytic":
         return _solve_analytic(arm, target, tol_pos, tol_rot, release_limits)
     if all_solutions:
         check_finite_solutions(arm, position_only)
     if method == DEFAULT_METHOD:
-        solver = _solver(arm, release_limits=release_limits, tol_pos=tol_pos, tol_rot=tol_rot,
-                         restarts=DEFAULT_STARTS if restarts is None else int(restarts), position_only=position_only)
+        solver = _solver(
+            arm,
+            release_limits=release_limits,
+            tol_pos=tol_pos,
+            tol_rot=tol_rot,
+            restarts=DEFAULT_STARTS if restarts is None else int(restarts),
+            position_only=position_only,
+        )
         return solver.solve(target, seed=seed, all_solutions=all_solutions, x0=x0, max_time=max_time)
-    return _solve_with_chain(arm, target, method, seed, tol_pos, tol_rot,
-                             DEFAULT_CHAIN_RESTARTS if restarts is None else int(restarts), all_solutions,
-                             release_limits, x0, max_time, max_evals, orientation, position, w_rot, position_only)
+    return _solve_with_chain(
+        arm,
+        target,
+        method,
+        seed,
+        tol_pos,
+        tol_rot,
+        DEFAULT_CHAIN_RESTARTS if restarts is None else int(restarts),
+        all_solutions,
+        release_limits,
+        x0,
+        max_time,
+        max_evals,
+        orientation,
+        position,
+        w_rot,
+        position_only,
+    )

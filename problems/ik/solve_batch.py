@@ -61,21 +61,37 @@ def solve_ik_batch(
     tol_rot = math.inf if position_only else check_tolerance("tol_rot", tol_rot, "rad", upper=math.pi)
     restarts = DEFAULT_STARTS if restarts is None else check_count("restarts", restarts)
     T = check_targets(targets)
-    solver = _solver(arm, release_limits=release_limits, tol_pos=tol_pos, tol_rot=tol_rot, restarts=restarts,
-                     position_only=position_only)
+    solver = _solver(
+        arm,
+        release_limits=release_limits,
+        tol_pos=tol_pos,
+        tol_rot=tol_rot,
+        restarts=restarts,
+        position_only=position_only,
+    )
     if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
         seed = np.random.SeedSequence(int(seed))  # one word per target, not the single-solve shortcut
-    Q, errs, stats = solver.engine.solve_many(T, seed, tol_pos=solver.tol_pos, tol_rot=solver.tol_rot,
-                                              max_starts=restarts)
+    Q, errs, stats = solver.engine.solve_many(
+        T, seed, tol_pos=solver.tol_pos, tol_rot=solver.tol_rot, max_starts=restarts
+    )
     if solver._wide:
         Q = canonical(arm, Q, solver.lower, solver.upper)
     pos, rot = _errors(arm, T, Q, errs)
     inside = np.all((Q >= solver.lower) & (Q <= solver.upper), axis=1)
     success = (pos <= solver.tol_pos) & (rot <= solver.tol_rot) & inside
-    return IKBatchResult(q=Q, success=success, position_error=pos, rotation_error=rot, inside_limits=inside,
-                         starts=stats[:, 1].astype(np.int64), iterations=stats[:, 2].astype(np.int64),
-                         arm=arm.name, tol_pos=solver.tol_pos, tol_rot=solver.tol_rot,
-                         time=time.perf_counter() - t0)
+    return IKBatchResult(
+        q=Q,
+        success=success,
+        position_error=pos,
+        rotation_error=rot,
+        inside_limits=inside,
+        starts=stats[:, 1].astype(np.int64),
+        iterations=stats[:, 2].astype(np.int64),
+        arm=arm.name,
+        tol_pos=solver.tol_pos,
+        tol_rot=solver.tol_rot,
+        time=time.perf_counter() - t0,
+    )
 
 
 def _errors(arm: Arm, T: np.ndarray, Q: np.ndarray, errs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

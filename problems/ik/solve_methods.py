@@ -45,14 +45,37 @@ def _solve_analytic(arm: Arm, target: Any, tol_pos: float, tol_rot: float, relea
     return solver._result(target, checked, checked[0] if checked else closest, stats, t0, "analytic")
 
 
-def _solve_with_chain(arm: Arm, target: Any, method: str, seed: SeedLike, tol_pos: float, tol_rot: float,
-                      restarts: int, all_solutions: bool, release_limits: bool, x0: Any, max_time: float | None,
-                      max_evals: int, orientation: OrientationMode, position: PositionMode, w_rot: float,
-                      position_only: bool) -> IKResult:
+def _solve_with_chain(
+    arm: Arm,
+    target: Any,
+    method: str,
+    seed: SeedLike,
+    tol_pos: float,
+    tol_rot: float,
+    restarts: int,
+    all_solutions: bool,
+    release_limits: bool,
+    x0: Any,
+    max_time: float | None,
+    max_evals: int,
+    orientation: OrientationMode,
+    position: PositionMode,
+    w_rot: float,
+    position_only: bool,
+) -> IKResult:
     """Run an optframe chain on the IK problem, restarting until success (or ``restarts`` runs)."""
     t0 = time.perf_counter()
-    problem = IKProblem(arm, target, position=position, orientation=orientation, w_rot=w_rot,
-                        release_limits=release_limits, tol_pos=tol_pos, tol_rot=tol_rot, position_only=position_only)
+    problem = IKProblem(
+        arm,
+        target,
+        position=position,
+        orientation=orientation,
+        w_rot=w_rot,
+        release_limits=release_limits,
+        tol_pos=tol_pos,
+        tol_rot=tol_rot,
+        position_only=position_only,
+    )
     chain = as_chain(method)
     local_first = chain.stages[0].role == "local"
     rng = make_rng(seed)
@@ -63,8 +86,11 @@ def _solve_with_chain(arm: Arm, target: Any, method: str, seed: SeedLike, tol_po
     stats = _ChainStats()
     deadline = math.inf if max_time is None else t0 + max_time
     for run in range(restarts):
-        start = np.asarray(x0, dtype=float) if (run == 0 and x0 is not None) else (
-            lo + rng.random(arm.n) * span if local_first else None)
+        start = (
+            np.asarray(x0, dtype=float)
+            if (run == 0 and x0 is not None)
+            else (lo + rng.random(arm.n) * span if local_first else None)
+        )
         left = None if max_time is None else max(deadline - time.perf_counter(), 1e-3)
         res = chain.run(problem, x0=start, seed=rng, stopping=Stopping(max_evals=max_evals, max_time=left))
         stats.add(res)

@@ -78,8 +78,10 @@ class IKResult:
         return None if self.q is None else np.degrees(self.q)
 
     def __str__(self) -> str:
-        head = (f"{self.arm}: {'success' if self.success else 'FAILURE'} ({self.method}, {self.starts} starts, "
-                f"{self.time * 1e3:.3g} ms) - {self.message}")
+        head = (
+            f"{self.arm}: {'success' if self.success else 'FAILURE'} ({self.method}, {self.starts} starts, "
+            f"{self.time * 1e3:.3g} ms) - {self.message}"
+        )
         rows = self.solutions or ([] if self.best is None else [self.best])
         return "\n".join([head] + [format_solution(i + 1, s) for i, s in enumerate(rows)])
 
@@ -88,10 +90,15 @@ def format_solution(number: int, s: IKSolution) -> str:
     angles = " ".join(f"{v:10.4f}" for v in s.q_deg)
     # With released limits the problem's bounds are wider than the arm's joint limits: say both.
     limits = "inside the bounds" if s.inside_limits else "OUTSIDE the bounds"
-    arm_limits = "" if s.within_arm_limits == s.inside_limits else (
-        " and the arm's joint limits" if s.within_arm_limits else " but outside the arm's joint limits")
-    return (f"{number:3d}  [{angles}] deg  pos err {s.position_error:.2e} m  rot err {s.rotation_error:.2e} rad  "
-            f"{limits}{arm_limits}")
+    arm_limits = (
+        ""
+        if s.within_arm_limits == s.inside_limits
+        else (" and the arm's joint limits" if s.within_arm_limits else " but outside the arm's joint limits")
+    )
+    return (
+        f"{number:3d}  [{angles}] deg  pos err {s.position_error:.2e} m  rot err {s.rotation_error:.2e} rad  "
+        f"{limits}{arm_limits}"
+    )
 
 
 #: Largest number of starts or chain runs one solve accepts (beyond it a typo is likelier).
@@ -107,16 +114,21 @@ def check_tolerance(name: str, value: Any, unit: str, upper: float = math.inf) -
     if isinstance(value, bool) or not (v > 0 and math.isfinite(v)):
         raise ValueError(f"{name} must be a finite positive number ({unit}), got {value!r}")
     if v > upper:
-        hint = (" (every orientation is within pi rad: use position_only for any orientation)"
-                if upper == math.pi else "")
+        hint = (
+            " (every orientation is within pi rad: use position_only for any orientation)" if upper == math.pi else ""
+        )
         raise ValueError(f"{name} must be at most {upper:g} {unit}, got {value!r}{hint}")
     return v
 
 
 def check_count(name: str, value: Any, upper: int = MAX_RESTARTS) -> int:
     """An integer in ``[1, upper]``, or a one-line error naming the value."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer, float, np.floating)) or \
-            not float(value).is_integer() or not 1 <= value <= upper:
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, np.integer, float, np.floating))
+        or not float(value).is_integer()
+        or not 1 <= value <= upper
+    ):
         raise ValueError(f"{name} must be a whole number from 1 to {upper:g}, got {value!r}")
     return int(value)
 
@@ -133,7 +145,8 @@ def check_finite_solutions(arm: Arm, position_only: bool) -> None:
         raise ValueError(
             f"all_solutions{' with position_only' if position_only else ''} needs an arm of at most {task} joints: "
             f"{arm.name} has {arm.n}, so a reachable {what} has a continuum of configurations (solve with several "
-            f"seeds to sample it)")
+            f"seeds to sample it)"
+        )
 
 
 @dataclass
@@ -178,9 +191,11 @@ class IKBatchResult:
 
     def __str__(self) -> str:
         k = len(self)
-        return (f"{self.arm}: {int(self.success.sum())}/{k} targets solved in {self.time * 1e3:.3g} ms "
-                f"(max errors {np.nanmax(self.position_error, initial=0):.2e} m, "
-                f"{np.nanmax(self.rotation_error, initial=0):.2e} rad)")
+        return (
+            f"{self.arm}: {int(self.success.sum())}/{k} targets solved in {self.time * 1e3:.3g} ms "
+            f"(max errors {np.nanmax(self.position_error, initial=0):.2e} m, "
+            f"{np.nanmax(self.rotation_error, initial=0):.2e} rad)"
+        )
 
 
 def check_targets(T: Any) -> np.ndarray:
@@ -192,12 +207,20 @@ def check_targets(T: Any) -> np.ndarray:
     R = T[:, :3, :3]
     with np.errstate(invalid="ignore"):
         dev = np.abs(R.transpose(0, 2, 1) @ R - np.eye(3)).max(axis=(1, 2))
-    ok = finite & (dev <= 1e-9) & (np.linalg.det(np.where(finite[:, None, None], R, np.eye(3))) > 0) & \
-        np.all(T[:, 3] == [0.0, 0.0, 0.0, 1.0], axis=1)
+    ok = (
+        finite
+        & (dev <= 1e-9)
+        & (np.linalg.det(np.where(finite[:, None, None], R, np.eye(3))) > 0)
+        & np.all(T[:, 3] == [0.0, 0.0, 0.0, 1.0], axis=1)
+    )
     if not ok.all():
         i = int(np.argmin(ok))
-        why = "non-finite entries" if not finite[i] else "no rigid transform (rotation block orthonormal to 1e-9, " \
+        why = (
+            "non-finite entries"
+            if not finite[i]
+            else "no rigid transform (rotation block orthonormal to 1e-9, "
             "last row 0 0 0 1; project a rounded rotation with make_target)"
+        )
         raise ValueError(f"target {i} of {T.shape[0]}: {why}")
     return np.ascontiguousarray(T)
 

@@ -60,10 +60,22 @@ class IKSolver:
         ended at the lowest residual (0: run every start).
     """
 
-    def __init__(self, arm: Arm | str, *, release_limits: bool = False, tol_pos: float = TOL_POS,
-                 tol_rot: float = TOL_ROT, restarts: int = DEFAULT_STARTS, batch: int = 4, screen: int = 8,
-                 max_iter: int = 15, w_rot: float = 0.2, patience: int = 200, fail_repeat: int = 20,
-                 position_only: bool = False):
+    def __init__(
+        self,
+        arm: Arm | str,
+        *,
+        release_limits: bool = False,
+        tol_pos: float = TOL_POS,
+        tol_rot: float = TOL_ROT,
+        restarts: int = DEFAULT_STARTS,
+        batch: int = 4,
+        screen: int = 8,
+        max_iter: int = 15,
+        w_rot: float = 0.2,
+        patience: int = 200,
+        fail_repeat: int = 20,
+        position_only: bool = False,
+    ):
         self.arm = get_robot(arm)
         self.release_limits = bool(release_limits)
         self.position_only = bool(position_only)
@@ -79,21 +91,41 @@ class IKSolver:
             raise ValueError(f"fail_repeat must be a whole number >= 0, got {fail_repeat!r}")
         if isinstance(screen, bool) or not isinstance(screen, (int, np.integer)) or not 0 <= screen <= 10**6:
             raise ValueError(f"screen must be a whole number from 0 to 1e+06, got {screen!r}")
-        self.engine = CompiledLM(self.arm, keep=batch, screen=screen, max_iter=max_iter, w_rot=w_rot,
-                                 release_limits=release_limits, patience=patience, fail_repeat=int(fail_repeat),
-                                 polish=POLISH_TOL)
+        self.engine = CompiledLM(
+            self.arm,
+            keep=batch,
+            screen=screen,
+            max_iter=max_iter,
+            w_rot=w_rot,
+            release_limits=release_limits,
+            patience=patience,
+            fail_repeat=int(fail_repeat),
+            polish=POLISH_TOL,
+        )
         self.lower, self.upper = self.engine.lower, self.engine.upper
         # Some revolute joint spans more than a turn (or wraps): results get canonical angles.
         self._wide = bool(np.any(self.arm.revolute & ~(self.upper - self.lower < TWO_PI)))
         self._released: CompiledLM | None = None
         self._opt_first = self.engine.options(tol_pos=self.tol_pos, tol_rot=self.tol_rot, max_starts=self.restarts)
 
-    def solve(self, target: Any, *, seed: SeedLike = None, all_solutions: bool = False, x0: Any = None,
-              max_time: float | None = None) -> IKResult:
+    def solve(
+        self,
+        target: Any,
+        *,
+        seed: SeedLike = None,
+        all_solutions: bool = False,
+        x0: Any = None,
+        max_time: float | None = None,
+    ) -> IKResult:
         """Solve one target (see :func:`solve_ik`)."""
         t0 = time.perf_counter()
-        if (type(target) is np.ndarray and target.shape == (4, 4) and not all_solutions and x0 is None
-                and max_time is None):
+        if (
+            type(target) is np.ndarray
+            and target.shape == (4, 4)
+            and not all_solutions
+            and x0 is None
+            and max_time is None
+        ):
             res = self._solve_fast(target, seed, t0)
             if res is not None:
                 return res
@@ -101,8 +133,15 @@ class IKSolver:
         if all_solutions:
             check_finite_solutions(self.arm, self.position_only)
             return self._solve_all(target, seed, x0, max_time, t0)
-        out = self.engine.solve(target.T, seed, tol_pos=self.tol_pos, tol_rot=self.tol_rot, max_starts=self.restarts,
-                                x0=x0, max_time=max_time)
+        out = self.engine.solve(
+            target.T,
+            seed,
+            tol_pos=self.tol_pos,
+            tol_rot=self.tol_rot,
+            max_starts=self.restarts,
+            x0=x0,
+            max_time=max_time,
+        )
         if out.solutions:
             return self._solved(target, out, t0)
         return self._result(target, [], out.best_q, out, t0, "auto")
@@ -128,9 +167,25 @@ class IKSolver:
         success = pos <= self.tol_pos and rot <= self.tol_rot and inside
         sol = IKSolution(q, pos, rot, inside, physical, success)
         # Positional (the field order of IKResult): a call with 17 keywords costs ~2 us more.
-        return IKResult(success, q, pos, rot, inside, "solved" if success else "converged outside the limits",
-                        "auto", time.perf_counter() - t0, starts, iterations, iterations, self.arm.name, target,
-                        self.tol_pos, self.tol_rot, [sol] if success else [], sol)
+        return IKResult(
+            success,
+            q,
+            pos,
+            rot,
+            inside,
+            "solved" if success else "converged outside the limits",
+            "auto",
+            time.perf_counter() - t0,
+            starts,
+            iterations,
+            iterations,
+            self.arm.name,
+            target,
+            self.tol_pos,
+            self.tol_rot,
+            [sol] if success else [],
+            sol,
+        )
 
     def _solved(self, target: Target, out: Any, t0: float) -> IKResult:
         """The result of a converged single solve, from the engine's own errors of the
@@ -144,15 +199,26 @@ class IKSolver:
         physical = bool(within_arm_limits(self.arm, q)[0]) if self.release_limits else inside
         sol = IKSolution(q, pos, rot, inside, physical, pos <= self.tol_pos and rot <= self.tol_rot and inside)
         return IKResult(
-            success=sol.success, q=q, position_error=pos, rotation_error=rot, inside_limits=inside,
-            message="solved" if sol.success else "converged outside the limits", method="auto",
-            time=time.perf_counter() - t0, starts=out.starts, iterations=out.iterations, evaluations=out.evaluations,
-            arm=self.arm.name, target=target, tol_pos=self.tol_pos, tol_rot=self.tol_rot,
-            solutions=[sol] if sol.success else [], best=sol,
+            success=sol.success,
+            q=q,
+            position_error=pos,
+            rotation_error=rot,
+            inside_limits=inside,
+            message="solved" if sol.success else "converged outside the limits",
+            method="auto",
+            time=time.perf_counter() - t0,
+            starts=out.starts,
+            iterations=out.iterations,
+            evaluations=out.evaluations,
+            arm=self.arm.name,
+            target=target,
+            tol_pos=self.tol_pos,
+            tol_rot=self.tol_rot,
+            solutions=[sol] if sol.success else [],
+            best=sol,
         )
 
-    def _solve_all(self, target: Target, seed: SeedLike, x0: Any, max_time: float | None,
-                   t0: float) -> IKResult:
+    def _solve_all(self, target: Target, seed: SeedLike, x0: Any, max_time: float | None, t0: float) -> IKResult:
         """Every distinct solution, stopped by the arm's known count, the saturation rule or
         the start budget (see :mod:`.engine`).
         """
@@ -164,11 +230,27 @@ class IKSolver:
             # the known count, finds them all without starts wasted against the limits.
             if self._released is None:
                 e = self.engine
-                self._released = CompiledLM(self.arm, keep=e.keep, screen=e.screen, max_iter=e.max_iter,
-                                            w_rot=e.w_rot, release_limits=True, polish=POLISH_TOL)
+                self._released = CompiledLM(
+                    self.arm,
+                    keep=e.keep,
+                    screen=e.screen,
+                    max_iter=e.max_iter,
+                    w_rot=e.w_rot,
+                    release_limits=True,
+                    polish=POLISH_TOL,
+                )
             engine = self._released
-        out = engine.solve(target.T, seed, tol_pos=self.tol_pos, tol_rot=self.tol_rot, max_starts=self.restarts,
-                           all_solutions=True, max_solutions=limit, x0=x0, max_time=max_time)
+        out = engine.solve(
+            target.T,
+            seed,
+            tol_pos=self.tol_pos,
+            tol_rot=self.tol_rot,
+            max_starts=self.restarts,
+            all_solutions=True,
+            max_solutions=limit,
+            x0=x0,
+            max_time=max_time,
+        )
         found = out.solutions
         if engine is not self.engine:
             found = [r for r in (into_limits(self.arm, q, self.lower, self.upper) for q in found) if r is not None]
@@ -183,8 +265,9 @@ class IKSolver:
         """
         return position + (0.0 if self.position_only else rotation)
 
-    def _result(self, target: Target, solutions: list[np.ndarray], q: np.ndarray | None, out: Any, t0: float,
-                method: str) -> IKResult:
+    def _result(
+        self, target: Target, solutions: list[np.ndarray], q: np.ndarray | None, out: Any, t0: float, method: str
+    ) -> IKResult:
         sols = self.describe(target, solutions)
         sols.sort(key=lambda s: (not s.success, self.error_key(s.position_error, s.rotation_error)))
         if sols:
@@ -200,19 +283,34 @@ class IKSolver:
             message = "no configuration evaluated"
         else:
             within = f"{self.tol_pos:g} m" + (" (position only)" if self.position_only else f" / {self.tol_rot:g} rad")
-            rule = " (stall rule: the same closest pose, see optframe.problems.ik.engine)" if getattr(
-                out, "reason", None) == STALL_RULE else ""
-            message = (f"no configuration within {within} found in {out.starts} starts"
-                       f"{' (time limit)' if getattr(out, 'timed_out', False) else rule}; closest pose: position error "
-                       f"{main.position_error:.3g} m, angle {main.rotation_error:.3g} rad")
+            rule = (
+                " (stall rule: the same closest pose, see optframe.problems.ik.engine)"
+                if getattr(out, "reason", None) == STALL_RULE
+                else ""
+            )
+            message = (
+                f"no configuration within {within} found in {out.starts} starts"
+                f"{' (time limit)' if getattr(out, 'timed_out', False) else rule}; closest pose: position error "
+                f"{main.position_error:.3g} m, angle {main.rotation_error:.3g} rad"
+            )
         return IKResult(
-            success=success, q=None if main is None else main.q,
+            success=success,
+            q=None if main is None else main.q,
             position_error=math.nan if main is None else main.position_error,
             rotation_error=math.nan if main is None else main.rotation_error,
-            inside_limits=bool(main is not None and main.inside_limits), message=message, method=method,
-            time=time.perf_counter() - t0, starts=out.starts, iterations=out.iterations, evaluations=out.evaluations,
-            arm=self.arm.name, target=target, tol_pos=self.tol_pos, tol_rot=self.tol_rot,
-            solutions=[s for s in sols if s.success], best=main,
+            inside_limits=bool(main is not None and main.inside_limits),
+            message=message,
+            method=method,
+            time=time.perf_counter() - t0,
+            starts=out.starts,
+            iterations=out.iterations,
+            evaluations=out.evaluations,
+            arm=self.arm.name,
+            target=target,
+            tol_pos=self.tol_pos,
+            tol_rot=self.tol_rot,
+            solutions=[s for s in sols if s.success],
+            best=main,
         )
 
     def describe(self, target: Target, Q: list[np.ndarray]) -> list[IKSolution]:
@@ -225,9 +323,17 @@ class IKSolver:
         rot = rotation_angle(target.T[:3, :3], T[:, :3, :3])
         inside = np.all((X >= self.lower) & (X <= self.upper), axis=1)
         physical = within_arm_limits(self.arm, X)
-        return [IKSolution(X[i], float(pos[i]), float(rot[i]), bool(inside[i]), bool(physical[i]),
-                           bool(pos[i] <= self.tol_pos and rot[i] <= self.tol_rot and inside[i]))
-                for i in range(len(X))]
+        return [
+            IKSolution(
+                X[i],
+                float(pos[i]),
+                float(rot[i]),
+                bool(inside[i]),
+                bool(physical[i]),
+                bool(pos[i] <= self.tol_pos and rot[i] <= self.tol_rot and inside[i]),
+            )
+            for i in range(len(X))
+        ]
 
 
 def canonical(arm: Arm, X: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
@@ -239,8 +345,7 @@ def canonical(arm: Arm, X: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> 
     return np.where(keep, W, X)
 
 
-def into_limits(arm: Arm, q: np.ndarray, lower: np.ndarray, upper: np.ndarray,
-                clip: bool = False) -> np.ndarray | None:
+def into_limits(arm: Arm, q: np.ndarray, lower: np.ndarray, upper: np.ndarray, clip: bool = False) -> np.ndarray | None:
     """``q`` with each revolute angle moved by whole turns into ``[lower, upper]``; None if
     some joint has no such representative (``clip``: clipped to the limits instead).
     """
@@ -273,8 +378,16 @@ _SOLVERS_ATTR = "_ik_solvers"
 
 
 #: The solver-cache keys of solve_ik's default options (what ``_solver`` builds for them).
-_DEFAULT_KEYS = {r: (("release_limits", r), ("tol_pos", TOL_POS), ("tol_rot", TOL_ROT), ("restarts", DEFAULT_STARTS),
-                     ("position_only", False)) for r in (False, True)}
+_DEFAULT_KEYS = {
+    r: (
+        ("release_limits", r),
+        ("tol_pos", TOL_POS),
+        ("tol_rot", TOL_ROT),
+        ("restarts", DEFAULT_STARTS),
+        ("position_only", False),
+    )
+    for r in (False, True)
+}
 
 
 #: The default-option solver of an arm by ``(id(arm), release_limits)``, weakly held (the

@@ -62,8 +62,9 @@ class Target:
         return f"Target(position={p}, rotation=...)"
 
 
-def nearest_rotation(R: Any, *, max_deviation: float = MAX_DEVIATION,
-                     what: str = "rotation") -> tuple[np.ndarray, float]:
+def nearest_rotation(
+    R: Any, *, max_deviation: float = MAX_DEVIATION, what: str = "rotation"
+) -> tuple[np.ndarray, float]:
     """The rotation nearest to ``R`` (Frobenius norm) and the deviation ``max |R - R_proj|``.
 
     Raises
@@ -93,7 +94,8 @@ def nearest_rotation(R: Any, *, max_deviation: float = MAX_DEVIATION,
         warnings.warn(
             f"{what} is not orthonormal (max |R - R_nearest| = {deviation:.3g}, singular values "
             f"{s.min():.6g}..{s.max():.6g}); projected onto the nearest rotation (SVD)",
-            RotationProjectionWarning, stacklevel=3,
+            RotationProjectionWarning,
+            stacklevel=3,
         )
         return Rp, deviation
     return Rp, deviation
@@ -124,11 +126,13 @@ def quaternion_to_rotation(quat: Any, *, max_deviation: float = MAX_DEVIATION) -
     if off > SILENT_DEVIATION:
         warnings.warn(f"quaternion norm is {norm:.9g}, not 1; normalised", RotationProjectionWarning, stacklevel=3)
     w, x, y, z = q / norm
-    R = np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
+    R = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
     return R, off
 
 
@@ -158,8 +162,9 @@ def make_target(
     """
     given = [k for k, v in (("pose", pose), ("position", position), ("joints", joints)) if v is not None]
     if len(given) != 1:
-        raise ValueError("give exactly one of pose, position (+ rotation or quaternion) or joints; "
-                         f"got {given or 'none'}")
+        raise ValueError(
+            f"give exactly one of pose, position (+ rotation or quaternion) or joints; got {given or 'none'}"
+        )
     if (rotation is not None or quaternion is not None) and position is None:
         raise ValueError("rotation and quaternion go with position")
     if rotation is not None and quaternion is not None:

@@ -76,8 +76,13 @@ def _load(urdf: Any) -> tuple[Any, str]:
     if root.tag != "robot":
         raise URDFError(f"{label}: the root element is <{root.tag}>, a URDF's is <robot>")
     try:
-        model = yourdfpy.URDF.load(io.BytesIO(data), build_scene_graph=False, load_meshes=False,
-                                   build_collision_scene_graph=False, load_collision_meshes=False)
+        model = yourdfpy.URDF.load(
+            io.BytesIO(data),
+            build_scene_graph=False,
+            load_meshes=False,
+            build_collision_scene_graph=False,
+            load_collision_meshes=False,
+        )
     except Exception as exc:  # yourdfpy's own errors: name them in one line
         raise URDFError(f"{label}: yourdfpy cannot read it: {type(exc).__name__}: {exc}") from None
     return model.robot, label
@@ -88,8 +93,10 @@ def _parents(robot: Any, label: str) -> dict[str, Any]:
     parents: dict[str, Any] = {}
     for joint in robot.joints:
         if joint.child in parents:
-            raise URDFError(f"{label}: closed chain: link {joint.child!r} is the child of joints "
-                            f"{parents[joint.child].name!r} and {joint.name!r} (a URDF is a tree)")
+            raise URDFError(
+                f"{label}: closed chain: link {joint.child!r} is the child of joints "
+                f"{parents[joint.child].name!r} and {joint.name!r} (a URDF is a tree)"
+            )
         parents[joint.child] = joint
     return parents
 
@@ -99,8 +106,9 @@ def _path(robot: Any, parents: dict[str, Any], base: str, tip: str, label: str) 
     joints, link, seen = [], tip, {tip}
     while link != base:
         if link not in parents:
-            raise URDFError(f"{label}: tip link {tip!r} is not below base link {base!r} "
-                            f"(its chain to the root ends at {link!r})")
+            raise URDFError(
+                f"{label}: tip link {tip!r} is not below base link {base!r} (its chain to the root ends at {link!r})"
+            )
         joint = parents[link]
         joints.append(joint)
         link = joint.parent
@@ -110,8 +118,9 @@ def _path(robot: Any, parents: dict[str, Any], base: str, tip: str, label: str) 
     return joints[::-1]
 
 
-def _choose_links(robot: Any, parents: dict[str, Any], base: str | None, tip: str | None,
-                  label: str) -> tuple[str, str]:
+def _choose_links(
+    robot: Any, parents: dict[str, Any], base: str | None, tip: str | None, label: str
+) -> tuple[str, str]:
     names = [link.name for link in robot.links]
     for role, link in (("base_link", base), ("tip_link", tip)):
         if link is not None and link not in names:
@@ -154,13 +163,20 @@ def _limits(joint: Any, kind: str, continuous_limits: Sequence[float] | None, la
     lo = 0.0 if limit.lower is None else float(limit.lower)
     hi = 0.0 if limit.upper is None else float(limit.upper)
     if not (lo < hi):
-        raise URDFError(f"{label}: joint {joint.name!r} ({kind}) has the empty range [{lo:g}, {hi:g}] "
-                        "(lower and upper missing or equal: make it a fixed joint)")
+        raise URDFError(
+            f"{label}: joint {joint.name!r} ({kind}) has the empty range [{lo:g}, {hi:g}] "
+            "(lower and upper missing or equal: make it a fixed joint)"
+        )
     return lo, hi
 
 
-def chain_from_urdf(urdf: Any, base_link: str | None = None, tip_link: str | None = None, *,
-                    continuous_limits: Sequence[float] | None = None) -> tuple[SerialChain, str, str, str, str]:
+def chain_from_urdf(
+    urdf: Any,
+    base_link: str | None = None,
+    tip_link: str | None = None,
+    *,
+    continuous_limits: Sequence[float] | None = None,
+) -> tuple[SerialChain, str, str, str, str]:
     """The general form of the chain ``base_link`` -> ``tip_link`` of a URDF.
 
     Returns
@@ -179,15 +195,19 @@ def chain_from_urdf(urdf: Any, base_link: str | None = None, tip_link: str | Non
     for joint in _path(robot, parents, base, tip, label):
         kind = joint.type
         if joint.mimic is not None:
-            raise URDFError(f"{label}: joint {joint.name!r} mimics {joint.mimic.joint!r}: coupled joints are not "
-                            "supported (make it fixed, or a joint of its own)")
+            raise URDFError(
+                f"{label}: joint {joint.name!r} mimics {joint.mimic.joint!r}: coupled joints are not "
+                "supported (make it fixed, or a joint of its own)"
+            )
         origin = np.eye(4) if joint.origin is None else np.asarray(joint.origin, dtype=float)
         if kind == "fixed":
             pending = pending @ origin
             continue
         if kind not in MOVING:
-            raise URDFError(f"{label}: joint {joint.name!r} is {kind}: a serial chain takes revolute, continuous, "
-                            "prismatic and fixed joints")
+            raise URDFError(
+                f"{label}: joint {joint.name!r} is {kind}: a serial chain takes revolute, continuous, "
+                "prismatic and fixed joints"
+            )
         axis = np.array([1.0, 0.0, 0.0] if joint.axis is None else joint.axis, dtype=float)
         norm = float(np.linalg.norm(axis))
         if not (norm > 1e-12 and math.isfinite(norm)):
@@ -203,14 +223,27 @@ def chain_from_urdf(urdf: Any, base_link: str | None = None, tip_link: str | Non
     if not names:
         raise URDFError(f"{label}: no moving joint between base link {base!r} and tip link {tip!r}")
     fixed.append(pending)
-    chain = SerialChain(fixed=np.array(fixed), axis=np.array(axes), revolute=np.array(revolute, dtype=bool),
-                        lower=np.array(lower), upper=np.array(upper), names=tuple(names))
+    chain = SerialChain(
+        fixed=np.array(fixed),
+        axis=np.array(axes),
+        revolute=np.array(revolute, dtype=bool),
+        lower=np.array(lower),
+        upper=np.array(upper),
+        names=tuple(names),
+    )
     return chain, robot.name or "urdf", base, tip, label
 
 
-def arm_from_urdf(urdf: Any, base_link: str | None = None, tip_link: str | None = None, *,
-                  continuous_limits: Sequence[float] | None = None, base: Any = None, tool: Any = None,
-                  name: str | None = None) -> Arm:
+def arm_from_urdf(
+    urdf: Any,
+    base_link: str | None = None,
+    tip_link: str | None = None,
+    *,
+    continuous_limits: Sequence[float] | None = None,
+    base: Any = None,
+    tool: Any = None,
+    name: str | None = None,
+) -> Arm:
     """An :class:`~optframe.problems.ik.arm.Arm` from a URDF file path or XML string.
 
     Parameters
@@ -227,10 +260,17 @@ def arm_from_urdf(urdf: Any, base_link: str | None = None, tip_link: str | None 
     name : str, optional
         Default: the robot's name in the URDF.
     """
-    chain, robot, base_name, tip_name, label = chain_from_urdf(urdf, base_link, tip_link,
-                                                               continuous_limits=continuous_limits)
-    return Arm.from_chain(chain, convention="urdf", base=base, tool=tool, name=name or robot,
-                          source=f"{label}: chain {base_name} -> {tip_name}")
+    chain, robot, base_name, tip_name, label = chain_from_urdf(
+        urdf, base_link, tip_link, continuous_limits=continuous_limits
+    )
+    return Arm.from_chain(
+        chain,
+        convention="urdf",
+        base=base,
+        tool=tool,
+        name=name or robot,
+        source=f"{label}: chain {base_name} -> {tip_name}",
+    )
 
 
 # ----------------------------------------------------------------- writing
@@ -259,8 +299,7 @@ def _origin(T: np.ndarray) -> str:
 
 
 def _fixed_joint(name: str, parent: str, child: str, T: np.ndarray) -> str:
-    return (f'  <joint name="{name}" type="fixed"><parent link="{parent}"/><child link="{child}"/>'
-            f'{_origin(T)}</joint>')
+    return f'  <joint name="{name}" type="fixed"><parent link="{parent}"/><child link="{child}"/>{_origin(T)}</joint>'
 
 
 def arm_to_urdf(arm: Arm, *, name: str | None = None) -> str:
@@ -294,8 +333,10 @@ def arm_to_urdf(arm: Arm, *, name: str | None = None) -> str:
         kind = "continuous" if ch.revolute[i] and unlimited else ("revolute" if ch.revolute[i] else "prismatic")
         limit = "" if kind == "continuous" else f'<limit lower="{lo!r}" upper="{hi!r}" effort="0" velocity="0"/>'
         axis = " ".join(repr(float(v)) for v in u)
-        lines.append(f'  <joint name="{ch.names[i]}" type="{kind}"><parent link="link{i}"/><child link="link{i + 1}"/>'
-                     f'{_origin(ch.fixed[i] @ motion)}<axis xyz="{axis}"/>{limit}</joint>')
+        lines.append(
+            f'  <joint name="{ch.names[i]}" type="{kind}"><parent link="link{i}"/><child link="link{i + 1}"/>'
+            f'{_origin(ch.fixed[i] @ motion)}<axis xyz="{axis}"/>{limit}</joint>'
+        )
     lines.append(_fixed_joint("tip", f"link{ch.n}", "tip", ch.fixed[-1]))
     lines.append(_fixed_joint("tool", "tip", "tool", arm.tool))
     lines.append("</robot>")

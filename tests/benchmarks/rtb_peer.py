@@ -22,11 +22,17 @@ def rtb_robot(arm: Arm):
     for j in arm.joints:
         qlim = [j.lower, j.upper]
         if arm.convention == "standard":
-            link = (rtb.RevoluteDH(d=j.d, a=j.a, alpha=j.alpha, offset=j.theta, qlim=qlim) if j.revolute else
-                    rtb.PrismaticDH(theta=j.theta, a=j.a, alpha=j.alpha, offset=j.d, qlim=qlim))
+            link = (
+                rtb.RevoluteDH(d=j.d, a=j.a, alpha=j.alpha, offset=j.theta, qlim=qlim)
+                if j.revolute
+                else rtb.PrismaticDH(theta=j.theta, a=j.a, alpha=j.alpha, offset=j.d, qlim=qlim)
+            )
         else:
-            link = (rtb.RevoluteMDH(d=j.d, a=j.a, alpha=j.alpha, offset=j.theta, qlim=qlim) if j.revolute else
-                    rtb.PrismaticMDH(theta=j.theta, a=j.a, alpha=j.alpha, offset=j.d, qlim=qlim))
+            link = (
+                rtb.RevoluteMDH(d=j.d, a=j.a, alpha=j.alpha, offset=j.theta, qlim=qlim)
+                if j.revolute
+                else rtb.PrismaticMDH(theta=j.theta, a=j.a, alpha=j.alpha, offset=j.d, qlim=qlim)
+            )
         links.append(link)
     robot = rtb.DHRobot(links, name=arm.name, tool=SE3(arm.tool, check=False), base=SE3(arm.base, check=False))
     ets = robot.ets()

@@ -88,10 +88,13 @@ def test_em_run_m10_30_iterations_on_booth(benchmark):
 
     run_min, floor = paired_min_times(one_run, evaluations_only, rounds=300, inner=1)
     ratio = run_min / floor
-    benchmark.extra_info.update(median_ms=median * 1e3, min_ms=run_min * 1e3, floor_ms=floor * 1e3,
-                                ratio_to_floor=ratio, paper_matlab_s=0.3130)
-    print(f"\nEM m=10, 30 iterations on Booth: median {median * 1e3:.3f} ms, min {run_min * 1e3:.3f} ms; "
-          f"its 31 evaluator batches alone {floor * 1e3:.3f} ms (ratio {ratio:.2f}, limit {EM_FLOOR_RATIO})")
+    benchmark.extra_info.update(
+        median_ms=median * 1e3, min_ms=run_min * 1e3, floor_ms=floor * 1e3, ratio_to_floor=ratio, paper_matlab_s=0.3130
+    )
+    print(
+        f"\nEM m=10, 30 iterations on Booth: median {median * 1e3:.3f} ms, min {run_min * 1e3:.3f} ms; "
+        f"its 31 evaluator batches alone {floor * 1e3:.3f} ms (ratio {ratio:.2f}, limit {EM_FLOOR_RATIO})"
+    )
     assert ratio <= EM_FLOOR_RATIO
 
 
@@ -123,8 +126,13 @@ print(json.dumps({"import_s": t1 - t0, "first_s": t2 - t1, "second_s": t3 - t2,
 def _first_call(env: dict[str, str] | None = None) -> dict:
     """A fresh interpreter: the kernels' import (numba's with it) and first EM run, then a
     second run; the first call's own cost is the import plus the first run minus the second."""
-    out = subprocess.run([sys.executable, "-c", _FIRST_CALL], capture_output=True, text=True, check=True,
-                         env={**os.environ, **(env or {})})
+    out = subprocess.run(
+        [sys.executable, "-c", _FIRST_CALL],
+        capture_output=True,
+        text=True,
+        check=True,
+        env={**os.environ, **(env or {})},
+    )
     r = json.loads(out.stdout.strip().splitlines()[-1])
     r["wall_s"] = r["import_s"] + r["first_s"] - r["second_s"]
     r["cpu_s"] = r["import_cpu_s"] + r["first_cpu_s"] - r["second_cpu_s"]
@@ -140,9 +148,11 @@ def test_em_kernels_first_call_warm_and_cold_cache(benchmark, tmp_path):
     cold = _first_call({"NUMBA_CACHE_DIR": str(tmp_path)})
     assert cold["misses"] >= 1 and cold["hits"] == 0, cold  # an empty cache: compiled
     benchmark.extra_info.update(warm=warm, cold=cold)
-    print(f"\nfirst EM call in a fresh process (import of numba and the kernels + first run): warm cache "
-          f"{warm['wall_s']:.3f} s wall, {warm['cpu_s']:.3f} s CPU (numba import {warm['import_cpu_s']:.3f} s CPU); "
-          f"cold cache {cold['wall_s']:.3f} s wall, {cold['cpu_s']:.3f} s CPU; cache {warm['cache']}")
+    print(
+        f"\nfirst EM call in a fresh process (import of numba and the kernels + first run): warm cache "
+        f"{warm['wall_s']:.3f} s wall, {warm['cpu_s']:.3f} s CPU (numba import {warm['import_cpu_s']:.3f} s CPU); "
+        f"cold cache {cold['wall_s']:.3f} s wall, {cold['cpu_s']:.3f} s CPU; cache {warm['cache']}"
+    )
     assert cold["cpu_s"] >= COLD_WARM_RATIO * warm["cpu_s"]
 
 
@@ -172,12 +182,15 @@ def _mdfp_timing(spec: str) -> tuple[float, float, float]:
     return step / STEPS, grad / STEPS, fg / STEPS
 
 
-@pytest.mark.parametrize("spec, asserted", [
-    ("ik:puma560", True),
-    ("hedar:booth", False),
-    ("hedar:beale", False),
-    ("hedar:michalewicz(n=5)", False),
-])
+@pytest.mark.parametrize(
+    "spec, asserted",
+    [
+        ("ik:puma560", True),
+        ("hedar:booth", False),
+        ("hedar:beale", False),
+        ("hedar:michalewicz(n=5)", False),
+    ],
+)
 def test_mdfp_step_against_one_gradient(benchmark, spec, asserted):
     problem = optframe.make_problem(spec)
     x0 = problem.lower + 0.4 * (problem.upper - problem.lower) if problem.has_finite_bounds else np.zeros(problem.n)
@@ -187,9 +200,16 @@ def test_mdfp_step_against_one_gradient(benchmark, spec, asserted):
         return
     step, grad, fg = _mdfp_timing(spec)
     ratio = step / grad
-    benchmark.extra_info.update(step_us=step * 1e6, gradient_us=grad * 1e6, value_and_gradient_us=fg * 1e6,
-                                ratio_to_gradient=ratio, ratio_to_value_and_gradient=step / fg)
-    print(f"\n{spec}: MDFP step {step * 1e6:.1f} us, gradient {grad * 1e6:.1f} us (ratio {ratio:.2f}), "
-          f"value and gradient {fg * 1e6:.1f} us (ratio {step / fg:.2f})")
+    benchmark.extra_info.update(
+        step_us=step * 1e6,
+        gradient_us=grad * 1e6,
+        value_and_gradient_us=fg * 1e6,
+        ratio_to_gradient=ratio,
+        ratio_to_value_and_gradient=step / fg,
+    )
+    print(
+        f"\n{spec}: MDFP step {step * 1e6:.1f} us, gradient {grad * 1e6:.1f} us (ratio {ratio:.2f}), "
+        f"value and gradient {fg * 1e6:.1f} us (ratio {step / fg:.2f})"
+    )
     if asserted:
         assert ratio <= STEP_RATIO_LIMIT

@@ -61,13 +61,21 @@ def test_auto_overhead_per_evaluation(benchmark):
         return
     _run("auto", 2_000), _run("cma:bipop", 2_000)  # warm-up
     rounds = [(_bare(BUDGET), _run("auto", BUDGET), _run("cma:bipop", BUDGET)) for _ in range(ROUNDS - 1)]
-    rounds.append((_bare(BUDGET), benchmark.pedantic(_run, args=("auto", BUDGET), rounds=1, iterations=1),
-                   _run("cma:bipop", BUDGET)))
+    rounds.append(
+        (
+            _bare(BUDGET),
+            benchmark.pedantic(_run, args=("auto", BUDGET), rounds=1, iterations=1),
+            _run("cma:bipop", BUDGET),
+        )
+    )
     bare, auto, cma = (min(column) for column in zip(*rounds, strict=True))
     ratio, cma_ratio = auto / bare, cma / bare
-    benchmark.extra_info.update(bare_us=bare * 1e6, auto_us=auto * 1e6, cma_us=cma * 1e6, ratio=ratio,
-                                cma_ratio=cma_ratio)
-    print(f"\nper evaluation: bare {bare * 1e6:.1f} us, auto {auto * 1e6:.1f} us (ratio {ratio:.2f}), "
-          f"cma:bipop {cma * 1e6:.1f} us (ratio {cma_ratio:.2f})")
+    benchmark.extra_info.update(
+        bare_us=bare * 1e6, auto_us=auto * 1e6, cma_us=cma * 1e6, ratio=ratio, cma_ratio=cma_ratio
+    )
+    print(
+        f"\nper evaluation: bare {bare * 1e6:.1f} us, auto {auto * 1e6:.1f} us (ratio {ratio:.2f}), "
+        f"cma:bipop {cma * 1e6:.1f} us (ratio {cma_ratio:.2f})"
+    )
     assert auto <= 0.5 * cma
     assert ratio <= TARGET_RATIO

@@ -52,8 +52,14 @@ def _overhead() -> dict[str, float]:
         bare = min(bare, _bare())
         ours = min(ours, _per_eval("cmaes*"))
         theirs = min(theirs, _per_eval("cma*"))
-    return {"bare_us": bare * 1e6, "cmaes_us": ours * 1e6, "cma_us": theirs * 1e6, "cmaes_ratio": ours / bare,
-            "cma_ratio": theirs / bare, "overhead_fraction": (ours - bare) / (theirs - bare)}
+    return {
+        "bare_us": bare * 1e6,
+        "cmaes_us": ours * 1e6,
+        "cma_us": theirs * 1e6,
+        "cmaes_ratio": ours / bare,
+        "cma_ratio": theirs / bare,
+        "overhead_fraction": (ours - bare) / (theirs - bare),
+    }
 
 
 def test_cmaes_overhead_per_evaluation(benchmark):
@@ -63,9 +69,11 @@ def test_cmaes_overhead_per_evaluation(benchmark):
         return
     figures = benchmark.pedantic(_overhead, rounds=1, iterations=1)
     benchmark.extra_info.update(figures)
-    print("\nper evaluation: bare {bare_us:.1f} us, cmaes* {cmaes_us:.1f} us (ratio {cmaes_ratio:.2f}), "
-          "cma* {cma_us:.1f} us (ratio {cma_ratio:.2f}); cmaes's framework cost {overhead_fraction:.2f} "
-          "of pycma's".format(**figures))
+    print(
+        "\nper evaluation: bare {bare_us:.1f} us, cmaes* {cmaes_us:.1f} us (ratio {cmaes_ratio:.2f}), "
+        "cma* {cma_us:.1f} us (ratio {cma_ratio:.2f}); cmaes's framework cost {overhead_fraction:.2f} "
+        "of pycma's".format(**figures)
+    )
     assert figures["overhead_fraction"] <= 0.5
 
 
@@ -74,8 +82,9 @@ def _ert(spec: str, fid: int, budget: int) -> tuple[float, int]:
     target = problem.f_star + 1e-8
     spent, solved = 0, 0
     for seed in SEEDS:
-        r = optframe.make_algorithm(spec).run(problem, seed=seed,
-                                              stopping=optframe.Stopping(max_evals=budget, target=target))
+        r = optframe.make_algorithm(spec).run(
+            problem, seed=seed, stopping=optframe.Stopping(max_evals=budget, target=target)
+        )
         spent += r.nfev
         solved += r.fun <= target
     return (spent / solved if solved else np.inf), solved
@@ -101,8 +110,10 @@ def test_cmaes_evaluations_to_target_on_bbob(benchmark):
     benchmark.extra_info.update(figures)
     print()
     for fid in BBOB:
-        print(f"bbob f{fid} n=10: cmaes ERT {figures[f'f{fid}_cmaes_ert']:.0f} "
-              f"({figures[f'f{fid}_cmaes_solved']}/{len(SEEDS)}), cma ERT {figures[f'f{fid}_cma_ert']:.0f} "
-              f"({figures[f'f{fid}_cma_solved']}/{len(SEEDS)})")
+        print(
+            f"bbob f{fid} n=10: cmaes ERT {figures[f'f{fid}_cmaes_ert']:.0f} "
+            f"({figures[f'f{fid}_cmaes_solved']}/{len(SEEDS)}), cma ERT {figures[f'f{fid}_cma_ert']:.0f} "
+            f"({figures[f'f{fid}_cma_solved']}/{len(SEEDS)})"
+        )
     for fid in (1, 2, 8, 10):
         assert figures[f"f{fid}_cmaes_ert"] <= 2 * figures[f"f{fid}_cma_ert"], fid

@@ -99,8 +99,11 @@ def speedups(request):
     if not results or reporter is None:
         return
     lines = [f"Hedar n = {N}: one vectorised call vs {POINTS} scalar calls (same run)"]
-    lines += [f"  {r.name:26s} vectorised {r.vectorised_s * 1e3:8.3f} ms   scalar {r.scalar_s * 1e3:8.1f} ms"
-              f"   speed-up {r.speedup:6.0f}x" for r in sorted(results, key=lambda r: r.speedup)]
+    lines += [
+        f"  {r.name:26s} vectorised {r.vectorised_s * 1e3:8.3f} ms   scalar {r.scalar_s * 1e3:8.1f} ms"
+        f"   speed-up {r.speedup:6.0f}x"
+        for r in sorted(results, key=lambda r: r.speedup)
+    ]
     with capture.global_and_fixture_disabled() if capture else contextlib.nullcontext():
         reporter.write_line("")
         for line in lines:
@@ -138,8 +141,10 @@ def test_speedup(benchmark, hedar_id, speedups):
     assert result.vectorised_s > 0 and result.scalar_s > 0
     if benchmark.disabled:
         return  # smoke run: a few points, no meaningful ratio
-    benchmark.extra_info.update(points=result.points, vectorised_s=result.vectorised_s,
-                                scalar_s=result.scalar_s, speedup=result.speedup)
+    benchmark.extra_info.update(
+        points=result.points, vectorised_s=result.vectorised_s, scalar_s=result.scalar_s, speedup=result.speedup
+    )
     speedups.append(result)
     assert result.speedup >= MIN_SPEEDUP, (
-        f"{problem.name}: vectorised call only {result.speedup:.1f}x faster than {result.points} scalar calls")
+        f"{problem.name}: vectorised call only {result.speedup:.1f}x faster than {result.points} scalar calls"
+    )

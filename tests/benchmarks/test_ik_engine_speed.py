@@ -82,8 +82,18 @@ def test_one_pose_against_rtb(benchmark, name):
     benchmark.pedantic(run, rounds=1, iterations=1)
     med, rmed = statistics.median(ours), statistics.median(theirs)
     p95, rp95 = float(np.percentile(ours, 95)), float(np.percentile(theirs, 95))
-    report(benchmark, arm=name, targets=len(T), success=ok / len(T), rtb_success=rtb_ok / len(T),
-           median_ms=med * 1e3, rtb_median_ms=rmed * 1e3, ratio=med / rmed, p95_ms=p95 * 1e3, rtb_p95_ms=rp95 * 1e3)
+    report(
+        benchmark,
+        arm=name,
+        targets=len(T),
+        success=ok / len(T),
+        rtb_success=rtb_ok / len(T),
+        median_ms=med * 1e3,
+        rtb_median_ms=rmed * 1e3,
+        ratio=med / rmed,
+        p95_ms=p95 * 1e3,
+        rtb_p95_ms=rp95 * 1e3,
+    )
     assert ok == len(T)
     if not benchmark.disabled:
         assert med <= 0.5 * rmed, f"median {med * 1e3:.3f} ms is {med / rmed:.2f}x rtb's"
@@ -116,7 +126,8 @@ def reference_solutions(arm, T, i: int, released: bool) -> list[np.ndarray]:
     for r in res:
         for s in r.solutions:
             if (released or s.within_arm_limits) and not any(
-                    np.abs(np.mod(s.q - o + np.pi, 2 * np.pi) - np.pi).max() < 1e-6 for o in found):
+                np.abs(np.mod(s.q - o + np.pi, 2 * np.pi) - np.pi).max() < 1e-6 for o in found
+            ):
                 found.append(s.q)
     return found
 
@@ -154,8 +165,10 @@ def test_unreachable(benchmark):
     arm = get_robot("puma560")
     points = [[2.0, 0.0, 0.0], [0.0, 1.5, 0.5], [0.3, 0.2, -1.8], [1.0, 1.0, 1.0], [0.0, 0.0, 3.0]]
     targets = [make_target(position=p).T for p in points]
-    targets += [make_target(position=[r * np.cos(a), r * np.sin(a), 0.3]).T
-                for r, a in zip(np.linspace(1.2, 2.5, 15), np.linspace(0, 6, 15), strict=True)]
+    targets += [
+        make_target(position=[r * np.cos(a), r * np.sin(a), 0.3]).T
+        for r, a in zip(np.linspace(1.2, 2.5, 15), np.linspace(0, 6, 15), strict=True)
+    ]
     times, results = [], []
     rtb_times = []
     solve_ik(arm, targets[0], seed=0)  # kernels loaded once
@@ -201,9 +214,13 @@ print(t1 - t0, t2 - t1, r.success)
 def test_first_call(benchmark):
     """The first solve in a fresh process, with the kernel cache warm (filled by this run)."""
     solve_ik("puma560", get_robot("puma560").fk(np.zeros(6)), seed=0)  # fills the cache if it was cold
-    out = benchmark.pedantic(lambda: subprocess.run([sys.executable, "-c", FIRST_CALL], capture_output=True,
-                                                    text=True, check=True).stdout.split(),
-                             rounds=1, iterations=1)
+    out = benchmark.pedantic(
+        lambda: subprocess.run(
+            [sys.executable, "-c", FIRST_CALL], capture_output=True, text=True, check=True
+        ).stdout.split(),
+        rounds=1,
+        iterations=1,
+    )
     imports, first, success = float(out[0]), float(out[1]), out[2] == "True"
     report(benchmark, import_s=imports, first_call_s=first)
     assert success

@@ -63,8 +63,12 @@ def test_puma_random_targets(benchmark):
     assert all(r.success and r.inside_limits for r in results.values())
     assert all(r.position_error <= 1e-6 and r.rotation_error <= 1e-6 for r in results.values())
     median = statistics.median(times)
-    benchmark.extra_info.update(targets=len(T), median_ms=median * 1e3, max_ms=max(times) * 1e3,
-                                median_iterations=statistics.median(r.iterations for r in results.values()))
+    benchmark.extra_info.update(
+        targets=len(T),
+        median_ms=median * 1e3,
+        max_ms=max(times) * 1e3,
+        median_iterations=statistics.median(r.iterations for r in results.values()),
+    )
     if not benchmark.disabled:
         assert median <= MEDIAN_LIMIT_S, f"median solve time {median * 1e3:.3f} ms"
 
@@ -78,8 +82,9 @@ def test_table5_all_solutions(benchmark):
     def solve(i, seed):
         results[i] = solve_ik(arm, target, seed=seed, all_solutions=True, release_limits=True)
 
-    times = benchmark.pedantic(lambda: min_times(solve, seeds, 1 if benchmark.disabled else REPEATS),
-                               rounds=1, iterations=1)
+    times = benchmark.pedantic(
+        lambda: min_times(solve, seeds, 1 if benchmark.disabled else REPEATS), rounds=1, iterations=1
+    )
     for r in results.values():
         assert len(r.solutions) == 8
         assert max(s.position_error for s in r.solutions) < 1e-9

@@ -89,9 +89,12 @@ def tracik_run(arm: Arm, text: str, base: str, tip: str, targets: np.ndarray, ti
 def summary(run: dict[str, list], prefix: str) -> dict[str, float]:
     t = np.array(run["t"])
     ok = np.array(run["ok"])
-    return {f"{prefix}_success": float(ok.mean()), f"{prefix}_median_ms": float(np.median(t)) * 1e3,
-            f"{prefix}_p95_ms": float(np.percentile(t, 95)) * 1e3,
-            f"{prefix}_median_ms_of_successes": float(np.median(t[ok])) * 1e3 if ok.any() else math.nan}
+    return {
+        f"{prefix}_success": float(ok.mean()),
+        f"{prefix}_median_ms": float(np.median(t)) * 1e3,
+        f"{prefix}_p95_ms": float(np.percentile(t, 95)) * 1e3,
+        f"{prefix}_median_ms_of_successes": float(np.median(t[ok])) * 1e3 if ok.any() else math.nan,
+    }
 
 
 @pytest.mark.parametrize("name", list(ARMS))

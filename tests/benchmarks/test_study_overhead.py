@@ -44,30 +44,42 @@ def _no_test_plugins_left():
 
 def cheap_study(repetitions: int):
     """Runs of 10 evaluations: almost all of a run's wall time is the runner's."""
-    text = sp.study_text(name="overhead", repetitions=repetitions, stopping="max_evals = 10", algorithms='''
+    text = sp.study_text(
+        name="overhead",
+        repetitions=repetitions,
+        stopping="max_evals = 10",
+        algorithms="""
 [[algorithms]]
 label = "rs"
 spec = "random_search(batch=10)"
-''', problems='''
+""",
+        problems="""
 [[problems]]
 label = "p{n}"
 spec = "studytest:sphere(n={n})"
 grid = { n = [2, 3, 4, 5] }
-''')
+""",
+    )
     return parse_study(text, "overhead.toml")
 
 
 def busy_study(repetitions: int, work: int = 20_000):
     """CPU-bound runs (a pure-Python loop per batch, so no BLAS threads blur the worker count)."""
-    text = sp.study_text(name="speedup", repetitions=repetitions, stopping="max_evals = 1500", algorithms='''
+    text = sp.study_text(
+        name="speedup",
+        repetitions=repetitions,
+        stopping="max_evals = 1500",
+        algorithms="""
 [[algorithms]]
 label = "rs"
 spec = "random_search(batch=100)"
-''', problems=f'''
+""",
+        problems=f"""
 [[problems]]
 label = "busy"
 spec = "studytest:busy(n=2, work={work})"
-''')
+""",
+    )
     return parse_study(text, "speedup.toml")
 
 
@@ -77,8 +89,12 @@ def overhead(study, store: Path, executor: str = "serial", workers: int = 1) -> 
     wall = time.perf_counter() - t0
     runs = load_runs(store)
     assert out.done == study.n_runs and not runs["failed"].any()
-    return {"runs": out.done, "wall_s": wall, "sum_run_time_s": float(runs["time"].sum()),
-            "overhead_ms_per_run": (wall - float(runs["time"].sum())) / out.done * 1e3}
+    return {
+        "runs": out.done,
+        "wall_s": wall,
+        "sum_run_time_s": float(runs["time"].sum()),
+        "overhead_ms_per_run": (wall - float(runs["time"].sum())) / out.done * 1e3,
+    }
 
 
 def speedup(study, folder: Path, rounds: int = 2) -> dict:
@@ -93,8 +109,13 @@ def speedup(study, folder: Path, rounds: int = 2) -> dict:
             run_study(study, executor="process", workers=workers, store=store, fresh=True, progress=False)
             best[workers] = min(best[workers], time.perf_counter() - t0)
             run_time[workers] = min(run_time[workers], float(load_runs(store)["time"].sum()))
-    return {"runs": study.n_runs, "one_worker_s": best[1], "two_workers_s": best[2], "speedup": best[1] / best[2],
-            "run_slowdown": run_time[2] / run_time[1]}
+    return {
+        "runs": study.n_runs,
+        "one_worker_s": best[1],
+        "two_workers_s": best[2],
+        "speedup": best[1] / best[2],
+        "run_slowdown": run_time[2] / run_time[1],
+    }
 
 
 def parent_cpu(study, store: Path) -> float:
@@ -133,8 +154,10 @@ def test_one_vs_two_workers(benchmark, tmp_path):
     if benchmark.disabled:
         return
     if figures["speedup"] < MIN_SPEEDUP and figures["run_slowdown"] > 1.25:
-        pytest.skip(f"the machine is busy (each run took {figures['run_slowdown']:.2f}x longer on 2 workers, so "
-                    f"only about one core was free): speed-up {figures['speedup']:.2f} not measurable")
+        pytest.skip(
+            f"the machine is busy (each run took {figures['run_slowdown']:.2f}x longer on 2 workers, so "
+            f"only about one core was free): speed-up {figures['speedup']:.2f} not measurable"
+        )
     assert figures["speedup"] >= MIN_SPEEDUP, figures
 
 

@@ -11,8 +11,9 @@ import time
 from collections.abc import Callable
 
 
-def paired_min_times(a: Callable[[], object], b: Callable[[], object], *, rounds: int = 30,
-                     inner: int = 200) -> tuple[float, float]:
+def paired_min_times(
+    a: Callable[[], object], b: Callable[[], object], *, rounds: int = 30, inner: int = 200
+) -> tuple[float, float]:
     """Minimum seconds per call of ``a`` and of ``b`` over interleaved rounds."""
     best_a = best_b = float("inf")
     for _ in range(rounds):
