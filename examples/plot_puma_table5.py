@@ -14,7 +14,7 @@ joint), with the target frame's axes at the tool.
 import matplotlib.pyplot as plt
 import numpy as np
 
-from optframe.problems.ik import get_robot, solve_ik
+from optframe.ik import get_robot, solve_ik
 
 arm = get_robot("puma560")
 target = {"joints": np.radians([15, 25, 35, 45, 55, 65])}

@@ -2,7 +2,7 @@
 A URDF robot reaching a target
 ==============================
 
-Any serial chain of a URDF description becomes an :class:`~optframe.problems.ik.Arm`
+Any serial chain of a URDF description becomes an :class:`~optframe.ik.Arm`
 (``Arm.from_urdf``, parsed by yourdfpy, the ``[urdf]`` extra). The arm here is the test suite's
 ``tests/fixtures/odd_arm.urdf``: six moving joints (revolute, prismatic and continuous), fixed
 joints folded into their neighbours, tilted origins and odd axes. It reaches a position and
@@ -16,7 +16,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from optframe.problems.ik import Arm, solve_ik
+from optframe.ik import Arm, solve_ik
 
 here = Path(__file__).resolve().parent if "__file__" in globals() else Path.cwd()
 urdf = next(

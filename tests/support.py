@@ -74,7 +74,7 @@ def _random_frames(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.nda
 def random_serial_chain(seed: int = 7, n: int = 5):
     """A general serial chain with nothing special about it: random fixed transforms, random unit
     axes, revolute and prismatic joints, offsets and limits (no base or tool)."""
-    from optframe.problems.ik import SerialChain
+    from optframe.ik import SerialChain
 
     rng = np.random.default_rng(seed)
     fixed, axis = _random_frames(rng, n)
@@ -87,7 +87,7 @@ def random_serial_chain(seed: int = 7, n: int = 5):
 def random_mixed_chain(seed: int, n: int = 5):
     """A random serial chain of ``n`` joints, each revolute with probability 0.7 (else prismatic),
     random unit axes, fixed transforms and offsets, limits +-1.5: a family for success rates."""
-    from optframe.problems.ik import SerialChain
+    from optframe.ik import SerialChain
 
     rng = np.random.default_rng(seed)
     fixed, axis = _random_frames(rng, n)

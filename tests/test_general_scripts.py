@@ -1,4 +1,4 @@
-"""The issue-12 scripts in studies/ (general_walltime.py, general_blackbox.py) run: a smoke test
+"""The issue-12 scripts in studies/scripts/ (general_walltime.py, general_blackbox.py) run: a smoke test
 on tiny budgets, and the black-box problem list is the 63 Hedar problems it documents."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import optframe
 
 from support import load_script
 
-STUDIES = Path(__file__).resolve().parents[1] / "studies"
+STUDIES = Path(__file__).resolve().parents[1] / "studies" / "scripts"
 
 
 def test_the_blackbox_check_covers_the_hedar_suite_as_plain_callables():

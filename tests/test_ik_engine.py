@@ -9,7 +9,7 @@ import numba
 import numpy as np
 import pytest
 
-from optframe.problems.ik import (
+from optframe.ik import (
     Arm,
     get_robot,
     make_target,
@@ -17,10 +17,10 @@ from optframe.problems.ik import (
     solve_ik,
     solve_ik_batch,
 )
-from optframe.problems.ik.arm import wrap_angle
-from optframe.problems.ik.engine import STALL_RULE, CompiledLM, fk_many, jacobian_many
-from optframe.problems.ik.paper import PUMA_JOINTS_DEG
-from optframe.problems.ik.targets import rotation_angle
+from optframe.ik.arm import wrap_angle
+from optframe.ik.engine import STALL_RULE, CompiledLM, fk_many, jacobian_many
+from optframe.ik.paper import PUMA_JOINTS_DEG
+from optframe.ik.targets import rotation_angle
 
 from support import random_mixed_chain, random_serial_chain
 

@@ -1,4 +1,4 @@
-"""The guard of the IK engine's numba cache (problems/ik/engine_cache.py): numba keys a cached
+"""The guard of the IK engine's numba cache (ik/engine_cache.py): numba keys a cached
 kernel on its own file only, so a caller compiled with a callee from another file would load
 stale machine code after the callee's file changed; the guard clears the cache files of the
 engine's kernel modules when their combined source changed."""
@@ -12,8 +12,8 @@ import sys
 import textwrap
 from pathlib import Path
 
-from optframe.problems.ik import engine, engine_cache
-from optframe.problems.ik.engine_cache import STAMP, cache_dir_of, refresh_cache
+from optframe.ik import engine, engine_cache
+from optframe.ik.engine_cache import STAMP, cache_dir_of, refresh_cache
 
 
 def _touch(d: Path, *names: str) -> None:
@@ -43,7 +43,7 @@ def test_the_guard_clears_every_module_of_a_changed_source_and_nothing_else(tmp_
 
 
 def test_the_engine_guards_every_kernel_module():
-    """Every problems/ik module with cached kernels is among the guarded ones, so no kernel
+    """Every ik module with cached kernels is among the guarded ones, so no kernel
     can be loaded with a stale callee; the digest recorded is that of the current sources."""
     here = Path(engine.__file__).parent
     guarded = {m.__name__.rsplit(".", 1)[1] for m in engine.KERNEL_MODULES}

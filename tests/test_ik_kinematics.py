@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from optframe.problems.ik import Arm, Joint, get_robot, list_robots, robot_names
-from optframe.problems.ik.arm import wrap_angle
+from optframe.ik import Arm, Joint, get_robot, list_robots, robot_names
+from optframe.ik.arm import wrap_angle
 
 from support import random_serial_chain
 
@@ -244,7 +244,7 @@ def test_general_chain_with_offsets_and_prismatic_axes_against_composition():
     ],
 )
 def test_serial_chain_rejects_bad_input(kw, message):
-    from optframe.problems.ik import SerialChain
+    from optframe.ik import SerialChain
 
     args = dict(fixed=np.array([np.eye(4)] * 2), axis=[[0, 0, 1.0]], revolute=[True]) | kw
     with pytest.raises(ValueError, match=message):

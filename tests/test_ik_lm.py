@@ -10,7 +10,7 @@ import pytest
 import optframe
 from optframe import Evaluator, Problem, Stopping
 from optframe.errors import BudgetExhausted, OutOfBoundsError, ParameterError
-from optframe.problems.ik import IKProblem, get_robot, make_target
+from optframe.ik import IKProblem, get_robot, make_target
 
 
 class Rosenbrock(Problem):

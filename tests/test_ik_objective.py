@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import optframe
-from optframe.problems.ik import IKProblem, get_robot, make_target, robot_names
-from optframe.problems.ik.targets import rotation_angle
+from optframe.ik import IKProblem, get_robot, make_target, robot_names
+from optframe.ik.targets import rotation_angle
 
 ROBOTS = robot_names()
 MODES = [("squared", "paper"), ("squared", "frame"), ("norm", "paper"), ("norm", "frame")]

@@ -12,8 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from optframe.problems.ik import IKProblem, IKSolver, get_robot, make_target, solve_ik
-from optframe.problems.ik.cli import main as ik_main
+from optframe.ik import IKProblem, IKSolver, get_robot, make_target, solve_ik
+from optframe.ik.cli import main as ik_main
 from optframe.registry import make_problem
 
 PUMA_FROM = ["puma560", "--from-joints", "15", "25", "35", "45", "55", "65", "--seed", "1"]

@@ -10,9 +10,9 @@ import pytest
 from test_ik_objective import fd_gradient
 
 import optframe
-from optframe.problems.ik import IKProblem, get_robot, make_target, robot_names, solve_ik
-from optframe.problems.ik.cli import main as ik_main
-from optframe.problems.ik.engine import CompiledLM
+from optframe.ik import IKProblem, get_robot, make_target, robot_names, solve_ik
+from optframe.ik.cli import main as ik_main
+from optframe.ik.engine import CompiledLM
 
 
 def reachable(name: str, seed: int) -> tuple[object, np.ndarray, np.ndarray]:

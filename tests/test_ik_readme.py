@@ -8,7 +8,7 @@ import shlex
 
 import pytest
 
-from optframe.problems.ik.cli import main as ik_main
+from optframe.ik.cli import main as ik_main
 
 pytest.importorskip("yourdfpy", reason="URDF support is the optional extra optframe[urdf]")
 

@@ -10,11 +10,11 @@ import math
 import numpy as np
 import pytest
 
-from optframe.problems.ik import IKProblem, IKSolver, get_robot, make_target, solve_ik
-from optframe.problems.ik.arm import wrap_angle
-from optframe.problems.ik.cli import main as ik_main
-from optframe.problems.ik.cli import register
-from optframe.problems.ik.paper import (
+from optframe.ik import IKProblem, IKSolver, get_robot, make_target, solve_ik
+from optframe.ik.arm import wrap_angle
+from optframe.ik.cli import main as ik_main
+from optframe.ik.cli import register
+from optframe.ik.paper import (
     PUMA_JOINTS_DEG,
     PUMA_POSITION,
     PUMA_ROTATION,
@@ -22,7 +22,7 @@ from optframe.problems.ik.paper import (
     THREE_R_POSITION,
     THREE_R_ROTATION,
 )
-from optframe.problems.ik.solve import same_solution, within_arm_limits
+from optframe.ik.solve import same_solution, within_arm_limits
 
 
 def puma_targets(k: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:

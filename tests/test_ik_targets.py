@@ -8,8 +8,8 @@ import warnings
 import numpy as np
 import pytest
 
-from optframe.problems.ik import RotationError, RotationProjectionWarning, get_robot, make_target
-from optframe.problems.ik.targets import as_target, nearest_rotation, quaternion_to_rotation, rotation_angle
+from optframe.ik import RotationError, RotationProjectionWarning, get_robot, make_target
+from optframe.ik.targets import as_target, nearest_rotation, quaternion_to_rotation, rotation_angle
 
 #: The paper's Example 2 rotation as printed (columns d_1, d_2, d_3, 3 decimals).
 PRINTED = np.array([[-0.727, 0.646, 0.233], [0.317, 0.014, 0.948], [0.610, 0.763, -0.215]]).T

@@ -24,9 +24,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from optframe.problems.ik import Arm, get_robot, make_target, robot_names, solve_ik
-from optframe.problems.ik.cli import main as ik_main
-from optframe.problems.ik.urdf import URDFError, rpy_from_rotation
+from optframe.ik import Arm, get_robot, make_target, robot_names, solve_ik
+from optframe.ik.cli import main as ik_main
+from optframe.ik.urdf import URDFError, rpy_from_rotation
 from optframe.registry import make_problem
 
 pytest.importorskip("yourdfpy", reason="URDF support is the optional extra optframe[urdf]")

@@ -12,7 +12,13 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-MAPPING = {"optframe": "optframe", "algorithms": "optframe.algorithms", "problems": "optframe.problems"}
+MAPPING = {
+    "optframe": "optframe",
+    "algorithms": "optframe.algorithms",
+    "problems": "optframe.problems",
+    "studies": "optframe.studies",
+    "ik": "optframe.ik",
+}
 
 
 def _declared():
@@ -43,6 +49,21 @@ def test_py_typed_is_shipped():
 def test_no_top_level_algorithms_or_problems_package_is_installed(tmp_path):
     import subprocess
 
-    code = "import importlib.util as u; print(u.find_spec('algorithms'), u.find_spec('problems'))"
+    tops = ("algorithms", "problems", "studies", "ik")
+    code = f"import importlib.util as u; print(*[u.find_spec(name) for name in {tops!r}])"
     out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=True)
-    assert out.stdout.split() == ["None", "None"]
+    assert out.stdout.split() == ["None"] * len(tops)
+
+
+def test_the_wings_install_under_the_optframe_namespace():
+    for name, folder in (("optframe.studies.store", "studies/store.py"), ("optframe.ik.engine", "ik/engine.py")):
+        spec = importlib.util.find_spec(name)
+        assert spec is not None and spec.origin.endswith(folder)
+
+
+def test_the_old_ik_import_path_still_works():
+    import optframe.ik
+    import optframe.problems.ik
+
+    assert optframe.problems.ik.solve_ik is optframe.ik.solve_ik
+    assert set(optframe.problems.ik.__all__) == set(optframe.ik.__all__)

@@ -48,7 +48,7 @@ def test_the_command_line_checks_the_suite():
 
 
 def test_the_fig7_targets_are_the_documented_random_configurations():
-    from optframe.problems.ik import get_robot
+    from optframe.ik import get_robot
 
     arm = get_robot("puma560")
     expected = np.round(arm.lower + np.random.default_rng(7).random((10, 6)) * (arm.upper - arm.lower), 4)

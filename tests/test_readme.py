@@ -30,7 +30,7 @@ def test_ci_runs_the_readme_test_command_verbatim():
 
 
 # ------------------------------------------------------------------ the file map
-PACKAGES = ("optframe", "algorithms", "problems")  # every module under these must be named
+PACKAGES = ("optframe", "algorithms", "problems", "studies", "ik")  # every module under these must be named
 
 
 def _layout_block() -> str:

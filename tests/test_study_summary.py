@@ -1,4 +1,4 @@
-"""The closing summary of ``optframe study run`` (``[report] summary``, optframe/studies/summary.py)
+"""The closing summary of ``optframe study run`` (``[report] summary``, studies/summary.py)
 and its wide-table rule: the paper's main job ends with one screen that says what was
 reproduced, what differs and why, and where the full explanation is."""
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from optframe.problems.ik import Arm
+from optframe.ik import Arm
 
 #: rtb's settings in the issue's measurements: 100 searches of 30 iterations, tolerance 1e-14
 #: on its residual (so it stops on its own convergence, then is judged like ours).

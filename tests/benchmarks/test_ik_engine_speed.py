@@ -29,8 +29,8 @@ import time
 import numpy as np
 import pytest
 
-from optframe.problems.ik import get_robot, make_target, solve_ik, solve_ik_batch
-from optframe.problems.ik.paper import PUMA_JOINTS_DEG
+from optframe.ik import get_robot, make_target, solve_ik, solve_ik_batch
+from optframe.ik.paper import PUMA_JOINTS_DEG
 
 sys.path.insert(0, os.path.dirname(__file__))
 from rtb_peer import RTB_OPTIONS, rtb_robot  # noqa: E402
@@ -202,7 +202,7 @@ def test_unreachable(benchmark):
 FIRST_CALL = """
 import time
 t0 = time.perf_counter()
-from optframe.problems.ik import get_robot, solve_ik
+from optframe.ik import get_robot, solve_ik
 arm = get_robot("puma560")
 t1 = time.perf_counter()
 r = solve_ik(arm, arm.fk([0.1, 0.2, 0.3, 0.4, 0.5, 0.6]), seed=0)

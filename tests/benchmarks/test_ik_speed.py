@@ -7,7 +7,7 @@ solutions of the Table 5 pose (limits released) are found in at most 20 ms.
 * ``test_puma_random_targets`` solves ``TARGETS`` targets (seeded per target, so a repeat
   follows the same path), keeps each target's minimum time over ``REPEATS`` passes (the
   least disturbed by other processes on a shared machine), and asserts 100 % success and a
-  median <= 1 ms. The full 1000-target run is ``studies/ik_puma.py``.
+  median <= 1 ms. The full 1000-target run is ``studies/scripts/ik_puma.py``.
 * ``test_table5_all_solutions`` times the all-solutions search for several seeds: 8 solutions,
   each below 1e-9 m / 1e-9 rad, the slowest seed (min over repeats) <= 20 ms.
 * ``test_lm_evaluator_path`` times the general evaluator-based ``lm`` for comparison.
@@ -23,8 +23,8 @@ import time
 
 import numpy as np
 
-from optframe.problems.ik import get_robot, make_target, solve_ik
-from optframe.problems.ik.paper import PUMA_JOINTS_DEG
+from optframe.ik import get_robot, make_target, solve_ik
+from optframe.ik.paper import PUMA_JOINTS_DEG
 
 TARGETS, SMOKE_TARGETS = 200, 5
 REPEATS = 3

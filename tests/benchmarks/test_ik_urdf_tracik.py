@@ -31,8 +31,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from optframe.problems.ik import Arm, get_robot, solve_ik
-from optframe.problems.ik.targets import rotation_angle
+from optframe.ik import Arm, get_robot, solve_ik
+from optframe.ik.targets import rotation_angle
 
 # The phases run one after the other, not target by target: interleaved with optframe's solves,
 # TRAC-IK (two solver threads) measured 2-5x slower on this 2-core machine (median 2.2-2.9 ms

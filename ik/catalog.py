@@ -1,4 +1,4 @@
-"""The robot catalog: arms described as data in ``problems/data/robots.json``, one source note
+"""The robot catalog: arms described as data in ``ik/data/robots.json``, one source note
 per robot (the PUMA 560 is the paper's Table 4, the general 3R its Table 1).
 """
 
@@ -19,7 +19,7 @@ from .arm import Arm, Joint
 
 @functools.lru_cache(maxsize=1)
 def _catalog() -> dict[str, dict[str, Any]]:
-    text = resources.files("optframe.problems").joinpath("data/robots.json").read_text(encoding="utf-8")
+    text = resources.files("optframe.ik").joinpath("data/robots.json").read_text(encoding="utf-8")
     return json.loads(text)["robots"]
 
 

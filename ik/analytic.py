@@ -56,7 +56,7 @@ def eaik_robot(arm: Arm) -> Any:
 
 def analytic_solutions(arm: Arm, T: np.ndarray) -> np.ndarray:
     """Every candidate EAIK returns for the pose ``T`` (4x4), as the arm's joint values
-    ``(s, n)`` (unchecked: see :func:`optframe.problems.ik.solve.solve_ik`).
+    ``(s, n)`` (unchecked: see :func:`optframe.ik.solve.solve_ik`).
     """
     bot = eaik_robot(arm)
     assert arm.joints is not None  # (eaik_robot refuses arms without DH rows)

@@ -5,7 +5,8 @@ worker is forked with it loaded, instead of spending about a second importing it
 """
 
 try:
-    from ..registry import algorithms, problems
+    from optframe.registry import algorithms, problems
+
     from . import runner  # noqa: F401
 
     algorithms.names()

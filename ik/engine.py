@@ -2,7 +2,7 @@
 least-squares (Levenberg-Marquardt) solve, as numba kernels (``@njit(cache=True)``).
 
 This is the one implementation of the default ``solve_ik`` method. The batched numpy FK and
-Jacobian of :class:`~optframe.problems.ik.arm.Arm` are the public, readable reference for
+Jacobian of :class:`~optframe.ik.arm.Arm` are the public, readable reference for
 arrays of configurations; the kernels here are tested against them (tests/test_ik_engine.py).
 
 The arm, in arrays

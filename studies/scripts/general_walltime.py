@@ -6,7 +6,7 @@ The stored times of ``studies/general_bbob_*.toml`` come from different sessions
 worker counts, so they compare poorly; here each function is run by the three methods in turn,
 so a change of load hits all three alike. Prints the median and total wall time per method.
 
-Run: ``python studies/general_walltime.py [--budget 2000] [--dims 2 5 10] [--seed 1]``.
+Run: ``python studies/scripts/general_walltime.py [--budget 2000] [--dims 2 5 10] [--seed 1]``.
 """
 
 from __future__ import annotations

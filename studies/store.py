@@ -34,7 +34,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, cast
 
-from ..errors import OptframeError
+from optframe.errors import OptframeError
+
 from .record import RunRecord
 
 SCHEMA_VERSION = 1
@@ -279,7 +280,7 @@ class Store:
 
     def begin(self, study: Any, *, fresh: bool = False, retry_failed: bool = False) -> int:
         """Register ``study`` (refusing a changed one unless ``fresh``); returns the runs discarded."""
-        from .. import __version__
+        from optframe import __version__
 
         with self.transaction() as db:
             info = self.study_info(study.name)

@@ -47,7 +47,7 @@ _HEADER = (
 @cache
 def bbob_triple(problem_spec: str) -> tuple[int, int, int] | None:
     """``(function, n, instance)`` of a run's problem when it is a BBOB problem, else None."""
-    from ..registry import make_problem
+    from optframe.registry import make_problem
 
     try:
         info = make_problem(problem_spec).describe()

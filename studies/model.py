@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..errors import OptframeError
+from optframe.errors import OptframeError
+
 from .table_spec import ReportSpec
 
 TOP_KEYS = (

@@ -15,7 +15,7 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-from ..cli import run_guarded
+from optframe.cli import run_guarded
 
 #: Exit code of ``study run`` when runs of the study failed (they are stored with their error;
 #: ``--retry-failed`` runs them again). 2 is a usage or library error, 130 an interruption.

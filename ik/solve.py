@@ -103,7 +103,7 @@ def solve_ik(
     target : Target, (4, 4) array_like, (position, rotation) or dict for ``make_target``
         Or a ``(k, 4, 4)`` array of targets: :func:`solve_ik_batch` (the result is an :class:`IKBatchResult`).
     method : str
-        ``"auto"`` (default): the compiled multi-start Levenberg-Marquardt of :mod:`~optframe.problems.ik.engine`.
+        ``"auto"`` (default): the compiled multi-start Levenberg-Marquardt of :mod:`~optframe.ik.engine`.
         ``"analytic"``: every closed-form solution from EAIK (optional ``[ik]`` extra; standard-DH revolute arms it
         decomposes, e.g. PUMA 560, UR5), each re-checked by the arm's FK (see :mod:`.analytic`). Any other value is an
         optframe spec (``"lm"``, ``"em>lm"``, ``"em-mdfp-ik"``, ``"ccd"``, ...) run on an :class:`IKProblem` through

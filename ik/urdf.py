@@ -244,7 +244,7 @@ def arm_from_urdf(
     tool: Any = None,
     name: str | None = None,
 ) -> Arm:
-    """An :class:`~optframe.problems.ik.arm.Arm` from a URDF file path or XML string.
+    """An :class:`~optframe.ik.arm.Arm` from a URDF file path or XML string.
 
     Parameters
     ----------

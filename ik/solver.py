@@ -47,7 +47,7 @@ class IKSolver:
     restarts : int
         Starts allowed to one solve.
     batch, screen, max_iter, w_rot
-        Options of :class:`~optframe.problems.ik.engine.CompiledLM`: each group of starts runs
+        Options of :class:`~optframe.ik.engine.CompiledLM`: each group of starts runs
         the best ``batch`` of ``screen`` uniform samples (``w_rot`` in m^2 per rad^2, tuned on
         the PUMA 560 and fine for the whole catalog).
     position_only : bool
@@ -284,7 +284,7 @@ class IKSolver:
         else:
             within = f"{self.tol_pos:g} m" + (" (position only)" if self.position_only else f" / {self.tol_rot:g} rad")
             rule = (
-                " (stall rule: the same closest pose, see optframe.problems.ik.engine)"
+                " (stall rule: the same closest pose, see optframe.ik.engine)"
                 if getattr(out, "reason", None) == STALL_RULE
                 else ""
             )

@@ -11,7 +11,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from ..errors import suggest
+from optframe.errors import suggest
+
 from .model import _NAME, DEFAULT_TARGETS, STOPPING_KEYS, StudyError
 from .plugins import PluginError, load_plugins, resolve_plugins
 

@@ -102,7 +102,7 @@ def _factory(robot: str):
         )
 
     make.__name__ = f"ik_{robot}"
-    make.__doc__ = f"IK problem of the catalog robot {robot!r} (see optframe.problems.ik)."
+    make.__doc__ = f"IK problem of the catalog robot {robot!r} (see optframe.ik)."
     return make
 
 

@@ -8,7 +8,7 @@ The problems: the suite's fixed-size functions and its scalable ones at n = 2, 5
 (nothing here is a held-out function); the point is that ``auto`` is not scored only where its
 study files run it, with analytic gradients.
 
-Run: ``python studies/general_blackbox.py [--budgets 2000 10000] [--seeds 5] [--workers 2]``;
+Run: ``python studies/scripts/general_blackbox.py [--budgets 2000 10000] [--seeds 5] [--workers 2]``;
 prints the success rate per method and budget and every problem where ``auto`` solves fewer
 seeds than a peer.
 """

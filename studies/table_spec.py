@@ -85,7 +85,7 @@ def parse_report(value: Any, fail: Callable[[str, str], None] | None = None, key
     if not isinstance(value, dict):
         _fail(key, f"{value!r} must be a table with print and tables")
         return ReportSpec()
-    from ..errors import suggest
+    from optframe.errors import suggest
 
     for k in value:
         if k not in REPORT_KEYS:
@@ -140,7 +140,7 @@ def _summary(lines: Any, tables: set[str], key: str, fail: Callable[[str, str], 
 
 
 def _table(t: dict[str, Any], key: str, fail: Callable[[str, str], None]) -> TableSpec | None:
-    from ..errors import suggest
+    from optframe.errors import suggest
 
     ok = True
 

@@ -11,7 +11,7 @@ metres); ``--rot`` is the rotation matrix row by row (its columns are the paper'
 Solutions print in degrees with their position error (m) and orientation error (rad). The exit
 code is 0 on success, 1 when no solution was found, 2 on a usage error.
 ``optframe ik --list`` lists the robots. :func:`register` adds the command to ``optframe``
-(entry point ``optframe.commands``); ``python -m optframe.problems.ik.cli`` runs it alone.
+(entry point ``optframe.commands``); ``python -m optframe.ik.cli`` runs it alone.
 """
 
 from __future__ import annotations
@@ -188,7 +188,7 @@ def result_to_dict(result: IKResult) -> dict[str, Any]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m optframe.problems.ik.cli``: the ``ik`` command on its own."""
+    """``python -m optframe.ik.cli``: the ``ik`` command on its own."""
     parser = argparse.ArgumentParser(prog="optframe ik", description="Inverse kinematics of a catalog robot.")
     add_arguments(parser)
     args = parser.parse_args(argv)

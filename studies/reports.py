@@ -369,7 +369,7 @@ def file_report_sections(source: str | Path, _seen: tuple[Path, ...] = ()) -> di
 
 
 def _custom_tables(runs: pd.DataFrame, spec: Any, name: str) -> list[BuiltTable]:
-    from ..registry import make_problem
+    from optframe.registry import make_problem
 
     out = []
     for t in spec.tables:

@@ -6,7 +6,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..errors import OptframeError, suggest
+from optframe.errors import OptframeError, suggest
+
 from .model import MAX_RUNS, Entry
 from .validation import FieldChecks
 
@@ -35,8 +36,8 @@ class PairChecks(FieldChecks):
         self, algorithms: tuple[Entry, ...], problems: tuple[Entry, ...], stopping: dict[str, Any], start: str
     ) -> dict[str, float | None]:
         """Build every chain and problem once; check the pairs that cannot run together."""
-        from ..chain import Chain
-        from ..registry import make_problem
+        from optframe.chain import Chain
+        from optframe.registry import make_problem
 
         chains = {}
         for a in algorithms:
@@ -60,7 +61,7 @@ class PairChecks(FieldChecks):
         return {label: problem.f_star for label, problem in built.items()}
 
     def check_x0(self, p: Entry, problem: Any) -> None:
-        from ..algorithm import Start
+        from optframe.algorithm import Start
 
         try:
             Start.of(p.x0, problem.lower, problem.upper, p.label)

@@ -19,7 +19,7 @@ from collections.abc import Iterable
 from pathlib import Path
 from types import ModuleType
 
-from ..errors import OptframeError
+from optframe.errors import OptframeError
 
 _loaded: dict[str, ModuleType] = {}
 

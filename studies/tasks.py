@@ -8,7 +8,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..errors import OptframeError
+from optframe.errors import OptframeError
+
 from .study import Study
 
 

@@ -320,7 +320,7 @@ def plot_precision_time(runs: pd.DataFrame, path: Path) -> bool:
 def _step(row: pd.Series) -> float:
     value = (row["tags"] or {}).get("step")
     if value is None:
-        from ..spec import parse_chain
+        from optframe.spec import parse_chain
 
         try:
             stages = parse_chain(row["algorithm_spec"])

@@ -26,8 +26,8 @@ def _problem(spec: str) -> Any:
     """Problems are stateless, so a worker builds each one once (IK problems are not free to build);
     the cached one is used only while its name still maps to the same registered factory.
     """
-    from ..registry import make_problem, problems
-    from ..spec import parse_stage
+    from optframe.registry import make_problem, problems
+    from optframe.spec import parse_stage
 
     factory = problems.get(parse_stage(spec).name)
     cached = _problems.get(spec)
@@ -42,9 +42,9 @@ def _problem(spec: str) -> Any:
 
 def execute_run(task: RunTask) -> RunRecord:
     """Run ``task`` and return its record (plain data); a failing run returns its error instead."""
-    from ..chain import Chain
-    from ..result import Stopping
-    from ..seeding import make_rng
+    from optframe.chain import Chain
+    from optframe.result import Stopping
+    from optframe.seeding import make_rng
 
     t0 = time.perf_counter()
     rec: RunRecord = {
@@ -92,7 +92,7 @@ def _start(task: RunTask, problem: Any) -> np.ndarray | None:
         return np.array(task.x0, dtype=float)
     if task.start == "none":
         return None
-    from ..seeding import make_rng
+    from optframe.seeding import make_rng
 
     rng = make_rng(task.seed, (task.study, "start", task.problem, task.repetition))
     lower, upper = problem.lower, problem.upper

@@ -3,7 +3,7 @@ found by ``solve_ik(..., all_solutions=True)``.
 
 For every row of Table 5: the nearest solution found (max |wrapped joint difference|, deg),
 the row's true errors against the exact target (FK of 15..65 deg) and its value of the paper's
-e (Eqs. 1-3, squared position). Run: ``python studies/ik_table5.py [--seed N] [--repeat R]``.
+e (Eqs. 1-3, squared position). Run: ``python studies/scripts/ik_table5.py [--seed N] [--repeat R]``.
 """
 
 from __future__ import annotations
@@ -14,9 +14,9 @@ import time
 
 import numpy as np
 
-from optframe.problems.ik import IKProblem, get_robot, make_target, solve_ik
-from optframe.problems.ik.arm import wrap_angle
-from optframe.problems.ik.paper import PUMA_JOINTS_DEG, TABLE_5_DEG
+from optframe.ik import IKProblem, get_robot, make_target, solve_ik
+from optframe.ik.arm import wrap_angle
+from optframe.ik.paper import PUMA_JOINTS_DEG, TABLE_5_DEG
 
 
 def main() -> None:

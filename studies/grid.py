@@ -8,7 +8,8 @@ import itertools
 import re
 from typing import Any
 
-from ..errors import suggest
+from optframe.errors import suggest
+
 from .model import _NAME, ENTRY_KEYS, SUITE_GROUPS, SUITE_KEYS_ENTRY, Entry
 from .validation import FieldChecks
 

@@ -6,7 +6,7 @@ target is solved from scratch with no initial guess (solver seed ``10000 + i``, 
 independent of the targets'). Success: position error <= 1e-6 m, orientation angle <= 1e-6
 rad, inside the limits, checked on the returned configuration by an independent FK pass.
 
-Run: ``python studies/ik_puma.py [--targets 1000] [--em-targets 1000] [--em-method em-mdfp-ik]
+Run: ``python studies/scripts/ik_puma.py [--targets 1000] [--em-targets 1000] [--em-method em-mdfp-ik]
 [--em-orientation paper|frame] [--profile]``. ``--em-targets 0`` skips the (slow, ~0.4 s per
 target) EM-MDFP runs; ``--targets 0`` the default method.
 """
@@ -22,7 +22,7 @@ import time
 
 import numpy as np
 
-from optframe.problems.ik import IKProblem, get_robot, solve_ik
+from optframe.ik import IKProblem, get_robot, solve_ik
 
 
 def targets(k: int) -> np.ndarray:

@@ -81,7 +81,8 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from ..errors import suggest
+from optframe.errors import suggest
+
 from .checks import PairChecks
 from .grid import EntryChecks
 from .model import (
