@@ -109,25 +109,33 @@ def plan(
     """
     budget = UNBOUNDED_PLAN_BUDGET if not math.isfinite(budget) else budget
     refine = _local(local, has_gradient, has_residuals, smooth)
-    explore = _explorer(explorer)
-    steps = []
-    # no local search may eat the budget (slow on ill-conditioned, noisy f)
-    cap = max(10 * n, int(local_share * budget))
-    # the sample that picks each local search's start: 3 n points (at least 20, at most 5 % of
-    # the budget); with an analytic gradient a local search costs about as much as a sample, so
-    # it starts at once from one uniform point (MLSL's many cheap descents)
-    sample = 1 if has_gradient else int(min(max(20, sample_per_dim * n), max(1, 0.05 * budget)))
-    if first:
-        steps.append(_search(refine, cap))
+    cap = max(10 * n, int(local_share * budget))  # no local search may eat the budget (ill-conditioned, noisy f)
+    sample = _sample_size(n, budget, has_gradient, sample_per_dim)
+    steps = [_search(refine, cap)] if first else []
     if probe != "off":
-        grid = int(min(64, max(8, local_share * budget / n - 30)))  # a sweep costs about local_share of the budget
-        scan = f"axis_scan(grid={grid}, polish=10, budget={cap})" if probe == "scan" else f"powell(budget={cap})"
-        steps.append(f"sample(batch={sample})>{_search(refine, cap)}>{scan}>{_search(refine, cap)}")
+        steps.append(_probe(probe, n, budget, local_share, cap, sample, _search(refine, cap)))
     # each restart: the global stage (fresh), the local stage from its best point, then an MLSL
     # step: a fresh uniform sample and the local stage from its best point, both skipped near known basins
     mlsl = f"sample(batch={sample})>{_search(refine, cap)}"
-    steps.append(_restarts(explore, refine, cap, mlsl))
+    steps.append(_restarts(_explorer(explorer), refine, cap, mlsl))
     return ">".join(steps)
+
+
+def _sample_size(n: int, budget: float, has_gradient: bool, sample_per_dim: int) -> int:
+    """The sample that picks each local search's start: 3 n points (at least 20, at most 5 % of
+    the budget); with an analytic gradient a local search costs about as much as a sample, so it
+    starts at once from one uniform point (MLSL's many cheap descents).
+    """
+    return 1 if has_gradient else int(min(max(20, sample_per_dim * n), max(1, 0.05 * budget)))
+
+
+def _probe(probe: str, n: int, budget: float, local_share: float, cap: int, sample: int, search: str) -> str:
+    """Step 1: the local search from a sample's best point, an axis scan (or Powell's method), and
+    the local search again from the best point so far.
+    """
+    grid = int(min(64, max(8, local_share * budget / n - 30)))  # a sweep costs about local_share of the budget
+    scan = f"axis_scan(grid={grid}, polish=10, budget={cap})" if probe == "scan" else f"powell(budget={cap})"
+    return f"sample(batch={sample})>{search}>{scan}>{search}"
 
 
 def _restarts(explore: str, refine: str, cap: int, mlsl: str) -> str:
