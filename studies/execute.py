@@ -47,18 +47,7 @@ def execute_run(task: RunTask) -> RunRecord:
     from optframe.seeding import make_rng
 
     t0 = time.perf_counter()
-    rec: RunRecord = {
-        "study": task.study,
-        "algorithm": task.algorithm,
-        "problem": task.problem,
-        "repetition": task.repetition,
-        "algorithm_spec": task.algorithm_spec,
-        "problem_spec": task.problem_spec,
-        "seed": task.seed,
-        "seed_key": list(task.key),
-        "tags": dict(task.tags),
-        "stopping": dict(task.stopping),
-    }
+    rec = task.record_head()
     try:
         load_plugins(task.plugins)
         problem = _problem(task.problem_spec)
@@ -157,20 +146,9 @@ def _qualname(cls: type) -> str:
 
 def crash_record(task: RunTask, error_type: str, message: str) -> RunRecord:
     """The record of a run whose worker died (it cannot tell its own error)."""
-    return {
-        "study": task.study,
-        "algorithm": task.algorithm,
-        "problem": task.problem,
-        "repetition": task.repetition,
-        "algorithm_spec": task.algorithm_spec,
-        "problem_spec": task.problem_spec,
-        "seed": task.seed,
-        "seed_key": list(task.key),
-        "tags": dict(task.tags),
-        "stopping": dict(task.stopping),
-        "error_type": error_type,
-        "error_message": message,
-    }
+    rec = task.record_head()
+    rec["error_type"], rec["error_message"] = error_type, message
+    return rec
 
 
 def execute_chunk(tasks: Sequence[RunTask]) -> list[RunRecord]:

@@ -14,6 +14,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from optframe.errors import OptframeError
+
 BASE_FIELDS = (
     "study",
     "problem",
@@ -55,7 +57,7 @@ _DOTTED = re.compile(r"(\w+)\.([\w\-]+)\Z")
 _COLUMN = re.compile(r"\s*(\w+)\s*\((.*)\)\s*\Z", re.S)
 
 
-class TableSpecError(ValueError):
+class TableSpecError(OptframeError, ValueError):
     """A report table that cannot be built (the message names the bad part)."""
 
 

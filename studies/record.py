@@ -26,10 +26,9 @@ class StageRecord(TypedDict):
     success: bool | None
 
 
-class RunRecord(TypedDict, total=False):
-    """One run, finished or failed."""
+class TaskFields(TypedDict):
+    """The run's key and its task, present in every record (made by ``RunTask.record_head``)."""
 
-    # the run's key and its task
     study: str
     algorithm: str
     problem: str
@@ -40,6 +39,11 @@ class RunRecord(TypedDict, total=False):
     seed_key: list[Any]
     tags: dict[str, Any]
     stopping: dict[str, Any]
+
+
+class RunRecord(TaskFields, total=False):
+    """One run, finished or failed: its task's fields, then what the run gave."""
+
     # the problem and the start
     n: int
     f_star: float | None

@@ -10,6 +10,7 @@ from typing import Any
 
 from optframe.errors import OptframeError
 
+from .record import RunRecord
 from .study import Study
 
 
@@ -40,6 +41,21 @@ class RunTask:
     @property
     def key(self) -> tuple[str, str, str, int]:
         return (self.study, self.algorithm, self.problem, self.repetition)
+
+    def record_head(self) -> RunRecord:
+        """A record of this task's run holding its task's fields (:class:`TaskFields`), which every record has."""
+        return {
+            "study": self.study,
+            "algorithm": self.algorithm,
+            "problem": self.problem,
+            "repetition": self.repetition,
+            "algorithm_spec": self.algorithm_spec,
+            "problem_spec": self.problem_spec,
+            "seed": self.seed,
+            "seed_key": list(self.key),
+            "tags": dict(self.tags),
+            "stopping": dict(self.stopping),
+        }
 
 
 @dataclass

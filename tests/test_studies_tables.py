@@ -355,3 +355,9 @@ def test_chunks_are_sized_per_algorithm_and_problem():
     queue = deque(tasks[38:])
     chunk = chunker.take(queue)
     assert [t.algorithm for t in chunk] == ["rs", "rs"]  # stops where an unmeasured pair begins
+
+
+def test_a_table_spec_error_is_an_optframe_error():
+    from optframe.errors import OptframeError
+
+    assert issubclass(TableSpecError, OptframeError) and issubclass(TableSpecError, ValueError)
