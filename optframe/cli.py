@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from .errors import OptframeError
+from .extras import MissingExtraError
 from .registry import Alias, algorithms, factory_parameters, problems
 
 COMMAND_GROUP = "optframe.commands"
@@ -68,11 +69,26 @@ def build_parser() -> argparse.ArgumentParser:
     for ep in entry_points(group=COMMAND_GROUP):
         try:
             register = ep.load()
+        except MissingExtraError as exc:  # a wing whose extra is not installed: say so when it is used
+            _add_missing(sub, ep.name, str(exc))
+            continue
         except Exception as exc:  # a broken third-party command must not break the others
             print(f"optframe: warning: cannot load command {ep.name!r} ({ep.value}): {exc}", file=sys.stderr)
             continue
         register(sub)
     return parser
+
+
+def _add_missing(sub: Any, name: str, why: str) -> None:
+    """A command whose optional packages are missing: using it prints why (and the pip command)."""
+
+    def explain(args: argparse.Namespace) -> int:
+        print(f"optframe {name}: {why}", file=sys.stderr)
+        return 2
+
+    p = sub.add_parser(name, help=f"(not installed) {why}", add_help=False)
+    p.add_argument("rest", nargs=argparse.REMAINDER)
+    p.set_defaults(func=explain)
 
 
 # ------------------------------------------------------------------------- list

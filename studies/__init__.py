@@ -10,6 +10,7 @@ SQLite layout and `optframe.studies.reports` for the statistics (COCO's ERT, run
 
 from typing import Any
 
+from . import _extra  # noqa: F401 (first: a missing [studies] package is named with its pip command)
 from .plugins import PluginError, load_plugins
 from .runner import RunnerError, RunTask, StudyRun, execute_run, expand, run_study
 from .store import Store, StoreError, StudyChangedError
