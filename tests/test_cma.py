@@ -50,7 +50,8 @@ def test_same_seed_same_run_whatever_numpys_global_generator():
 
 
 def _batch_sizes(spec, budget=20000):
-    rec = Recorder(lambda X: optframe.make_problem("hedar:rastrigin(n=3)").evaluate(X))
+    rastrigin = optframe.make_problem("hedar:rastrigin(n=3)")  # built once, not once a batch
+    rec = Recorder(rastrigin.evaluate)
     problem = optframe.FunctionProblem(rec.fun, [(-5.12, 5.12)] * 3, vectorized=True, name="r3")
     _run(spec, problem, seed=3, budget=budget)
     return [len(p) for p in rec.points]
@@ -109,7 +110,8 @@ def test_hands_its_best_on_in_a_chain():
     "spec, problem, budget",
     [
         ("cma:ipop", "hedar:rastrigin(n=5)", 20000),
-        ("cma:bipop", "hedar:rastrigin(n=5)", 50000),  # half its budget goes to small runs
+        ("cma:bipop", "hedar:rastrigin(n=3)", 20000),  # half its budget goes to small runs
+        pytest.param("cma:bipop", "hedar:rastrigin(n=5)", 50000, marks=pytest.mark.slow),
         ("cma", "hedar:rosenbrock(n=5)", 5000),
     ],
 )

@@ -3,12 +3,14 @@
 The evaluation counts COCO's files log are the evaluator's: counted here independently by
 wrapping cocoex's evaluation, they equal the store's ``nfev`` and the counts in the .info and
 .dat files. cocopp (run as ``python -m cocopp`` in a subprocess, Agg backend, in a temp dir)
-reads two algorithms' data on 2 functions x 2 dimensions without an error.
+reads one algorithm's data on 2 functions x 2 dimensions without an error (both algorithms,
+compared, in the slow run: tests/conftest.py).
 """
 
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 import textwrap
@@ -116,27 +118,64 @@ def test_coco_counts_are_the_evaluators(tiny):
             assert all(c == budget for c in counts) or label == "em>bfgs"  # em>bfgs may stop early
 
 
+def _dat_runs(path):
+    """The runs of a .dat file: for each, its Fopt (from the header) and its lines ``(evals, gap, f)``."""
+    runs = []
+    for line in path.read_text().splitlines():
+        if line.startswith("%"):
+            runs.append((float(re.search(r"Fopt \(([^)]+)\)", line).group(1)), []))
+        else:
+            evals, _, gap, f, _ = line.split()
+            runs[-1][1].append((int(evals), float(gap), float(f)))
+    return runs
+
+
 def test_dat_lines_are_the_trace(tiny):
+    """Every .dat line is a stored trace row (count and best value), in the store's run order
+    (instance, then repetition), and every COCO target level the trace reaches is logged at the
+    trace's first hit of it: checked against the store, not against the writer's own rule.
+    """
+    from optframe.studies.reports import load_traces
+
     root, _, folders = tiny
-    folder = folders["cma:bipop"]
-    lines = [
-        ln.split()
-        for ln in (folder / "data_f1" / "bbobexp_f1_DIM2.dat").read_text().splitlines()
-        if not ln.startswith("%")
-    ]
-    evals = np.array([int(ln[0]) for ln in lines])
-    gaps = np.array([float(ln[2]) for ln in lines])
-    assert np.all(gaps >= 0) and len(lines) > 4
-    runs = [np.split(evals, np.flatnonzero(np.diff(evals) < 0) + 1)]
-    assert all(np.all(np.diff(r) > 0) for r in runs[0])  # each run's counts increase
+    runs, traces = load_runs(root / "tiny.sqlite"), load_traces(root / "tiny.sqlite")
+    mine = runs[(runs["algorithm"] == "cma:bipop") & runs["problem"].str.startswith("bbob-f1-2d-")]
+    mine = mine.assign(instance=[int(p.rsplit("-i", 1)[1]) for p in mine["problem"]])
+    mine = mine.sort_values(["instance", "repetition"])
+    written = _dat_runs(folders["cma:bipop"] / "data_f1" / "bbobexp_f1_DIM2.dat")
+    assert len(written) == len(mine) == 4
+    levels = 10.0 ** (np.arange(10, -41, -1) / 5)  # cocopp's targets 1e2 ... 1e-8
+    for (fopt, lines), run in zip(written, mine.itertuples(), strict=True):
+        assert fopt == pytest.approx(run.f_star, rel=1e-12, abs=1e-12)
+        trace = traces[(traces["problem"] == run.problem) & (traces["repetition"] == run.repetition)]
+        trace = trace[trace["algorithm"] == "cma:bipop"]
+        stored = dict(zip(trace["nfev"].astype(int), trace["best_f"].astype(float), strict=True))
+        for evals, gap, f in lines:
+            best = stored.get(evals, trace["best_f"].iloc[-1] if evals == run.nfev else None)
+            assert best is not None, f"line at {evals} evaluations is no trace row of {run.problem}"
+            assert f == pytest.approx(best, rel=1e-9) and gap == pytest.approx(best - run.f_star, rel=1e-8, abs=1e-12)
+        logged = [evals for evals, _, _ in lines]
+        assert logged == sorted(logged) and logged[-1] == run.nfev
+        gaps = trace["best_f"].to_numpy(float) - run.f_star
+        for target in levels[levels >= gaps.min()]:
+            first = int(trace["nfev"].to_numpy(int)[np.argmax(gaps <= target)])
+            assert first in logged, f"{run.problem}: the first hit of {target:.1e} ({first} evaluations) is not logged"
 
 
-@pytest.mark.slow
-def test_cocopp_reads_the_data(tiny, tmp_path):
+@pytest.mark.parametrize(
+    "size",
+    [
+        "small",  # one algorithm, cocopp in a hurry (few bootstrap samples): about 10 s
+        pytest.param("full", marks=pytest.mark.slow),  # both, compared, cocopp's own settings: 20-45 s
+    ],
+)
+def test_cocopp_reads_the_data(tiny, tmp_path, size):
     pytest.importorskip("cocopp")
     root, _, folders = tiny
     env = {**os.environ, "MPLBACKEND": "Agg"}
-    cmd = [sys.executable, "-m", "cocopp", "-o", str(tmp_path / "ppdata"), *map(str, folders.values())]
+    chosen = [folders["cma:bipop"]] if size == "small" else list(folders.values())
+    hurry = ["--in-a-hurry=1000"] if size == "small" else []
+    cmd = [sys.executable, "-m", "cocopp", *hurry, "-o", str(tmp_path / "ppdata"), *map(str, chosen)]
     done = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     assert "ALL done" in done.stdout

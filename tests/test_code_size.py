@@ -2,8 +2,12 @@
 60 lines outside declarative tables.
 
 A function's length runs from its ``def`` line to its last line, docstring and comments
-included (decorators excluded). The scope is every Python file of the installed packages
-(``optframe/``, ``algorithms/``, ``problems/``) and the study scripts (``studies/*.py``).
+included (decorators excluded). The scope is every Python file of the installed packages: the
+kernel ``optframe/``, the plugins ``algorithms/`` and ``problems/``, and the wings ``studies/``
+(the study engine, with its scripts) and ``ik/``.
+
+Issue 22's shape: the kernel (``optframe/`` as a folder) at most 5,000 lines, and no top-level
+folder more than a third of all the code, so the kernel stays small beside its wings.
 """
 
 from __future__ import annotations
@@ -15,6 +19,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 MAX_MODULE_LINES = 450
 MAX_FUNCTION_LINES = 60
+MAX_KERNEL_LINES = 5000
+FOLDERS = ("optframe", "algorithms", "problems", "studies", "ik")
 
 # Declarative tables: functions whose length is data (one entry a line), not logic. Each entry
 # is "path::function" with the reason. Empty today: every long body so far was logic.
@@ -27,9 +33,15 @@ ONE_MODULE_BY_DESIGN: dict[str, str] = {}
 
 
 def _sources() -> list[Path]:
-    files = [p for d in ("optframe", "algorithms", "problems") for p in (ROOT / d).rglob("*.py")]
-    files += (ROOT / "studies").glob("*.py")
-    return sorted(p for p in files if ".venv" not in p.parts)
+    files = [p for d in FOLDERS for p in (ROOT / d).rglob("*.py")]
+    return sorted(p for p in files if ".venv" not in p.parts and "__pycache__" not in p.parts)
+
+
+def _lines_by_folder() -> dict[str, int]:
+    lines = dict.fromkeys(FOLDERS, 0)
+    for path in _sources():
+        lines[path.relative_to(ROOT).parts[0]] += len(path.read_text().splitlines())
+    return lines
 
 
 def _rel(path: Path) -> str:
@@ -73,6 +85,18 @@ def test_no_module_over_450_lines():
 def test_no_function_over_60_lines_outside_declarative_tables():
     over = {k: n for k, n in long_functions().items() if k not in DECLARATIVE_TABLES}
     assert not over, f"functions over {MAX_FUNCTION_LINES} lines: {over}"
+
+
+def test_the_kernel_is_small():
+    lines = _lines_by_folder()
+    assert lines["optframe"] <= MAX_KERNEL_LINES, f"optframe/ has {lines['optframe']} lines"
+
+
+def test_no_folder_holds_more_than_a_third_of_the_code():
+    lines = _lines_by_folder()
+    total = sum(lines.values())
+    big = {folder: n for folder, n in lines.items() if n > total / 3}
+    assert not big, f"folders over a third of the {total} lines: {big}"
 
 
 def test_the_allowlists_name_only_real_offenders():

@@ -28,12 +28,9 @@ import _study_problems as sp
 psutil = pytest.importorskip("psutil")  # comes with dask[distributed] (the [all] extra)
 
 #: The long fault tests (ten Dask attempts, about 3 minutes; killing a Dask runner) run only when
-#: asked: ``OPTFRAME_SLOW_TESTS=1 python -m pytest tests/test_reliability_faults.py``. CI runs
-#: one Dask attempt (test_dask_records_exactly_the_runs_that_kill_their_worker).
-slow = [
-    pytest.mark.slow,
-    pytest.mark.skipif(not os.environ.get("OPTFRAME_SLOW_TESTS"), reason="slow: set OPTFRAME_SLOW_TESTS=1 to run it"),
-]
+#: asked (tests/conftest.py): ``OPTFRAME_SLOW_TESTS=1 python -m pytest tests/test_reliability_faults.py``.
+#: The default run makes one Dask attempt (test_dask_records_exactly_the_runs_that_kill_their_worker).
+slow = pytest.mark.slow
 
 
 @pytest.fixture(autouse=True)
@@ -282,7 +279,6 @@ def test_dask_records_exactly_the_runs_that_kill_their_worker(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not os.environ.get("OPTFRAME_SLOW_TESTS"), reason="slow: set OPTFRAME_SLOW_TESTS=1 to run it")
 def test_dask_with_crashing_runs_ten_times_gives_identical_stores(tmp_path):
     """The issue's acceptance test: 40 runs, 8 of which kill their worker, 10 attempts."""
     _dask_matches_the_process_executor(tmp_path, repetitions=8, attempts=10)

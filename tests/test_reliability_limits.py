@@ -71,16 +71,20 @@ def test_a_swallowed_callback_stop_is_reported_as_callback(swallower):
     assert res.stop_reason == "callback" and rec.nfev == 3 * 7
 
 
-def test_a_swallowed_time_limit_is_reported_as_time(swallower):
-    def slow(x):
-        time.sleep(0.002)
-        return float(np.sum(x**2))
-
+def test_a_swallowed_time_limit_is_reported_as_time(swallower, monkeypatch):
+    clock = _fake_clock(monkeypatch, 2.0**-9)  # each evaluation costs 1/512 s of the fake clock
     res = optframe.minimize(
-        slow, [(-1, 1)] * 2, method="test_swallower(iterations=1000)", seed=1, max_evals=None, max_time=0.05
+        clock.objective,
+        [(-1, 1)] * 2,
+        method="test_swallower(iterations=1000)",
+        seed=1,
+        max_evals=None,
+        max_time=2.0**-4,
     )
     assert res.stop_reason == "time"
-    assert res.time < 0.05 + 0.2
+    # evaluations start at 0, 1/512, ..., 32/512 = the limit; the plugin's later batches are refused
+    assert len(clock.starts) == res.nfev == 33
+    assert res.time == 33 * 2.0**-9  # one evaluation past the limit, on a clock load cannot move
 
 
 # ---------------------------------------------------------------------- item 1: max_time
@@ -110,15 +114,23 @@ class _FakeClock:
         return float(np.sum(np.asarray(x) ** 2))
 
 
+def _fake_clock(monkeypatch, delay):
+    """The fake clock as the clock of the evaluator (the limit) and of the stages (``Result.time``)."""
+    import optframe.evaluator
+    import optframe.stages
+
+    clock = _FakeClock(delay)
+    monkeypatch.setattr(optframe.evaluator, "time", clock)
+    monkeypatch.setattr(optframe.stages, "time", clock)
+    return clock
+
+
 @pytest.mark.parametrize("method", ["em(m=20)", "random_search(batch=50)", "em>bfgs"])
 def test_no_evaluation_starts_after_the_time_limit(method, monkeypatch):
     # The exact rule, on a clock that only the objective moves (so machine load cannot blur it):
     # the clock is read before every evaluation, so each one starts by the limit and the run ends
     # at most one evaluation past it. Before the fix em(m=20) ran its whole first batch of 20.
-    import optframe.evaluator
-
-    clock = _FakeClock(0.0625)  # (binary fractions: the sums are exact)
-    monkeypatch.setattr(optframe.evaluator, "time", clock)
+    clock = _fake_clock(monkeypatch, 0.0625)  # (binary fractions: the sums are exact)
     res = optframe.minimize(clock.objective, [(-1, 1)] * 3, method=method, seed=0, max_evals=None, max_time=0.25)
     assert res.stop_reason == "time", res.message
     assert len(clock.starts) == res.nfev == 5  # started at 0, 1/16, ..., 1/4 s: the last one exactly at the limit
@@ -126,20 +138,15 @@ def test_no_evaluation_starts_after_the_time_limit(method, monkeypatch):
 
 
 @pytest.mark.parametrize("method", ["em(m=20)", "random_search(batch=50)", "em>bfgs"])
-def test_max_time_overshoots_by_at_most_one_evaluation(method):
-    delay, limit = 0.05, 0.2
-    # The first use of a plugin imports it (EM loads its compiled kernels, ~0.3 s): done before
-    # t0, so that run alone (this test on its own) is timed as in the whole suite.
-    optframe.minimize(lambda x: float(np.sum(x**2)), [(-1, 1)] * 3, method=method, seed=0, max_evals=60)
-    f, calls = _sleepy(delay)
-    t0 = time.perf_counter()
-    res = optframe.minimize(f, [(-1, 1)] * 3, method=method, seed=0, max_evals=None, max_time=limit)
-    wall = time.perf_counter() - t0
+def test_max_time_overshoots_by_at_most_one_evaluation(method, monkeypatch):
+    # The run's reported time, on the same fake clock: the limit plus the one evaluation that
+    # started exactly at it (on the real clock, plus the bookkeeping between evaluations).
+    delay, limit = 0.0625, 0.25
+    clock = _fake_clock(monkeypatch, delay)
+    res = optframe.minimize(clock.objective, [(-1, 1)] * 3, method=method, seed=0, max_evals=None, max_time=limit)
     assert res.stop_reason == "time", res.message
-    assert len(calls) == res.nfev
-    # on the real clock the run ends about one evaluation past the limit; the slack is for a
-    # loaded machine (the exact rule is the fake-clock test above)
-    assert wall <= limit + delay + 0.25
+    assert len(clock.starts) == res.nfev
+    assert limit < res.time <= limit + delay
 
 
 def test_a_batch_cut_by_the_time_limit_keeps_its_evaluated_points():

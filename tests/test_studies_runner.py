@@ -184,8 +184,17 @@ def _kill_when(proc, store, at_least, timeout=60.0):
     proc.wait()
 
 
-@pytest.mark.parametrize("executor", ["serial", "process"])
-def test_sigkill_part_way_then_resume_equals_an_uninterrupted_run(tmp_path, executor):
+@pytest.mark.parametrize(
+    "executor, kills",
+    [
+        ("serial", (3,)),
+        ("process", (3,)),
+        # killed twice, at different points (resuming a resumed store): the slow run
+        pytest.param("serial", (3, 12), marks=pytest.mark.slow),
+        pytest.param("process", (3, 12), marks=pytest.mark.slow),
+    ],
+)
+def test_sigkill_part_way_then_resume_equals_an_uninterrupted_run(tmp_path, executor, kills):
     problems = """
 [[problems]]
 label = "slow"
@@ -197,7 +206,7 @@ spec = "studytest:slow(n=2, delay=0.002)"
     reference = tmp_path / "reference.sqlite"
     run_study(path, executor="serial", store=reference, progress=False)
     store = tmp_path / "killed.sqlite"
-    for at_least in (3, 12):  # killed twice, at different points
+    for at_least in kills:
         proc = subprocess.Popen(
             _cli(path, store, "--executor", executor, "--workers", "2"),
             start_new_session=True,
