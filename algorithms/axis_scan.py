@@ -112,4 +112,5 @@ def _grid_minima(values: np.ndarray, k: int) -> list[int]:
     left = np.concatenate(([np.inf], values[:-1]))
     right = np.concatenate((values[1:], [np.inf]))
     minima = np.flatnonzero((values <= left) & (values <= right))
-    return minima[np.argsort(values[minima], kind="stable")][:k].tolist()
+    lowest: list[int] = minima[np.argsort(values[minima], kind="stable")][:k].tolist()
+    return lowest

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -87,7 +88,9 @@ class CCD(Algorithm[CCDParams]):
                 return Outcome("ftol", f"sweep {sweep} lowered f by {f_before - f:.3g}")
         return Outcome("max_iter", f"{sweep} sweeps")
 
-    def _coordinate(self, ev: Evaluator, x: np.ndarray, f: float, i: int, hook) -> tuple[np.ndarray, float]:
+    def _coordinate(
+        self, ev: Evaluator, x: np.ndarray, f: float, i: int, hook: Callable[[np.ndarray, int], float] | None
+    ) -> tuple[np.ndarray, float]:
         """One coordinate step: the hook's closed form or a bounded 1-D search; kept if better."""
         lo, hi = self._interval(ev, x, i)
         if hi <= lo:

@@ -16,7 +16,8 @@ def dfp_from(H: np.ndarray, p: np.ndarray, Hq: np.ndarray, pq: float, qHq: float
 
     ``H_{k+1} = H_k + p p^T / (p^T q) - H_k q q^T H_k / (q^T H_k q)``.
     """
-    return H + p[:, None] * (p / pq) - Hq[:, None] * (Hq / qHq)
+    updated: np.ndarray = H + p[:, None] * (p / pq) - Hq[:, None] * (Hq / qHq)
+    return updated
 
 
 def bfgs_from(H: np.ndarray, p: np.ndarray, Hq: np.ndarray, pq: float, qHq: float) -> np.ndarray:
@@ -27,7 +28,8 @@ def bfgs_from(H: np.ndarray, p: np.ndarray, Hq: np.ndarray, pq: float, qHq: floa
     """
     rho = np.float64(1.0) / pq  # numpy division: p^T q = 0 gives inf (faithful mode), not an exception
     cross = p[:, None] * (Hq * rho)
-    return H + p[:, None] * (p * (rho + rho * rho * qHq)) - cross - cross.T
+    updated: np.ndarray = H + p[:, None] * (p * (rho + rho * rho * qHq)) - cross - cross.T
+    return updated
 
 
 def dfp_update(H: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:

@@ -190,4 +190,5 @@ class _QuasiNewton:
             H = np.eye(s.size) * (float(y @ y) / sy)
             self.first = False
         Hs = H @ s
-        return H - np.outer(Hs, Hs) / float(s @ Hs) + np.outer(y, y) / sy
+        updated: np.ndarray = H - np.outer(Hs, Hs) / float(s @ Hs) + np.outer(y, y) / sy
+        return updated

@@ -192,7 +192,8 @@ class QuasiNewton:
 def direction(H: np.ndarray, g: np.ndarray, free: np.ndarray | None) -> np.ndarray:
     """``d = -H g`` (Steps 6 and 14, Eq. 15); with an active set, ``d_F = -H_FF g_F`` and ``d_A = 0``."""
     if free is None or free.all():
-        return -(H @ g)
+        steepest: np.ndarray = -(H @ g)
+        return steepest
     d = np.zeros_like(g)
     d[free] = -(H[np.ix_(free, free)] @ g[free])
     return d

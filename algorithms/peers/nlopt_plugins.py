@@ -355,12 +355,12 @@ class LnSbplx(NloptLocal):
     algorithm = "LN_SBPLX"
 
 
-def _available(cls: type[NloptAlgorithm]) -> bool:
+def _available(cls: type[NloptAlgorithm[Any]]) -> bool:
     """Whether the installed NLopt has the algorithm (GN_AGS needs a C++ build option)."""
     return hasattr(nlopt, cls.algorithm)
 
 
-_ALL: list[type[NloptAlgorithm]] = [
+_ALL: list[type[NloptAlgorithm[Any]]] = [
     GnMlslLds,
     GMlslLds,
     GnCrs2Lm,

@@ -107,7 +107,8 @@ class BBOBProblem(Problem):
         )
 
     def _evaluate(self, X: np.ndarray) -> np.ndarray:
-        return np.asarray(self._coco(np.ascontiguousarray(X, dtype=float)), dtype=float).reshape(X.shape[0])
+        values: np.ndarray = np.asarray(self._coco(np.ascontiguousarray(X, dtype=float)), dtype=float).reshape(len(X))
+        return values
 
     def describe(self) -> dict[str, Any]:
         return {

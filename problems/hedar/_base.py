@@ -13,7 +13,7 @@ import json
 import math
 import numbers
 import operator
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from functools import lru_cache
 from importlib import resources
 from typing import Any, ClassVar
@@ -284,7 +284,7 @@ class BracketSumProblem(HedarProblem):
     """
 
     @abc.abstractmethod
-    def _brackets(self, X: np.ndarray):
+    def _brackets(self, X: np.ndarray) -> Iterator[tuple[int, np.ndarray, np.ndarray]]:
         """Yield ``(k, x^(k-1), s_k)`` for ``k = 1..n``."""
 
     @abc.abstractmethod

@@ -5,6 +5,7 @@ All are smooth; every gradient below is analytic and exists everywhere.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -106,7 +107,7 @@ class Perm0(BracketSumProblem):
     def closed_form_optimum(self, n: int) -> tuple[float, Any]:
         return 0.0, [1.0 / np.arange(1.0, n + 1)]
 
-    def _brackets(self, X: np.ndarray):
+    def _brackets(self, X: np.ndarray) -> Iterator[tuple[int, np.ndarray, np.ndarray]]:
         """Yield ``(k, x^(k-1), s_k)`` for k = 1..n; a loop over the dimension, not the points."""
         power = np.ones_like(X)
         for k in range(1, self.n + 1):

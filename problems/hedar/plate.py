@@ -5,6 +5,7 @@ All are polynomials, so every gradient exists everywhere.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -73,7 +74,7 @@ class PowerSum(HedarProblem):
     hedar_id = "power_sum"
     family = "plate"
 
-    def _brackets(self, X: np.ndarray):
+    def _brackets(self, X: np.ndarray) -> Iterator[tuple[int, np.ndarray, np.ndarray]]:
         """Yield ``(k, x^(k-1), r_k)`` for k = 1..n (loop over the dimension, not the points)."""
         power = np.ones_like(X)
         for k, b in enumerate(np.asarray(self.constants["b"]), start=1):  # (the constants' type admits floats)

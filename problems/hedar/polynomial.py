@@ -6,6 +6,7 @@ All are polynomials, so every gradient exists everywhere.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -27,7 +28,7 @@ class Beale(HedarProblem):
     family = "polynomial"
     _C = (1.5, 2.25, 2.625)
 
-    def _terms(self, X: np.ndarray):
+    def _terms(self, X: np.ndarray) -> Iterator[tuple[int, np.ndarray, np.ndarray, np.ndarray]]:
         """Yield ``(k, x2^(k-1), x2^k, r_k)`` for k = 1, 2, 3."""
         x1, x2 = X[:, 0], X[:, 1]
         power = np.ones_like(x2)
@@ -147,7 +148,7 @@ class Perm(BracketSumProblem):
     def closed_form_optimum(self, n: int) -> tuple[float, Any]:
         return 0.0, [np.arange(1.0, n + 1)]
 
-    def _brackets(self, X: np.ndarray):
+    def _brackets(self, X: np.ndarray) -> Iterator[tuple[int, np.ndarray, np.ndarray]]:
         """Yield ``(k, (x/j)^(k-1), s_k)`` for k = 1..n (loop over the dimension, not the points)."""
         Y = X / self._j
         power = np.ones_like(X)
