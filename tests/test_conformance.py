@@ -119,7 +119,7 @@ def _readme_package() -> tuple[dict[str, str], str, str]:
     section = text.split("## Adding an algorithm or a problem from your own package", 1)[1].split("\n## ", 1)[0]
     files = {m.group(1): m.group(0) for m in re.finditer(r"(?ms)^# mypackage/(\w+\.py)\n.*?(?=^```)", section)}
     toml = re.search(r"(?s)```toml\n(.*?)```", section)
-    tests = re.search(r"(?s)```python\n(from optframe\.testing import .*?)```", section)
+    tests = re.search(r"(?s)```python\n((?:(?!```).)*?from optframe\.testing import .*?)```", section)
     assert files and toml and tests, "the README's plugin section lost its example"
     return files, toml.group(1), tests.group(1)
 
@@ -214,4 +214,7 @@ def test_the_readme_plugin_package_tests_pass_on_their_own(readme_package):
         env=env,
     )
     assert run.returncode == 0, run.stdout + run.stderr
-    assert "2 passed" in run.stdout, run.stdout
+    from optframe.testing import ALGORITHM_CHECKS
+
+    # the two whole-kit tests and one test per algorithm check (the parametrised example)
+    assert f"{2 + len(ALGORITHM_CHECKS)} passed" in run.stdout, run.stdout
