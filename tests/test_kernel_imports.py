@@ -5,9 +5,11 @@ Checked in a fresh interpreter, so that no other test's imports hide a leak.
 
 from __future__ import annotations
 
+import ast
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -62,3 +64,52 @@ def test_without_the_studies_extra_the_study_command_names_the_pip_command():
     assert study.stderr.strip().endswith('pip install "optframe[studies]"') and "Traceback" not in study.stderr
     listing = run("list", "problems")  # every other command works, with no warning
     assert listing.returncode == 0 and listing.stderr == "" and "hedar:booth" in listing.stdout
+
+
+# ---------------------------------------------------------------------- who imports whom
+ROOT = Path(__file__).resolve().parents[1]
+#: folder -> the optframe packages its modules must not import (the kernel knows no plugin or
+#: wing; a wing knows no other wing: studies reach problems and algorithms through the registry)
+FORBIDDEN = {
+    "optframe": ("optframe.studies", "optframe.ik", "optframe.algorithms", "optframe.problems"),
+    "studies": ("optframe.ik", "optframe.algorithms", "optframe.problems"),
+    "ik": ("optframe.studies", "optframe.algorithms", "optframe.problems"),
+    "algorithms": ("optframe.studies", "optframe.ik"),
+    # (problems/ik.py, the old import path of the IK toolkit, re-exports optframe.ik on purpose)
+    "problems": ("optframe.studies", "optframe.algorithms"),
+}
+#: Scripts are applications of the whole project, not part of a layer.
+SCRIPTS = ROOT / "studies" / "scripts"
+
+
+def imported_modules(path: Path) -> set[str]:
+    """Every absolute module name ``path`` imports (``from . import`` and relatives excluded)."""
+    names: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names.add(node.module)
+    return names
+
+
+@pytest.mark.parametrize("folder", sorted(FORBIDDEN))
+def test_no_folder_imports_what_its_layer_may_not(folder):
+    bad = {
+        f"{path.relative_to(ROOT)} imports {name}"
+        for path in (ROOT / folder).rglob("*.py")
+        if SCRIPTS not in path.parents
+        for name in imported_modules(path)
+        if name.startswith(FORBIDDEN[folder])
+    }
+    assert not bad, sorted(bad)
+
+
+def test_the_import_reader_sees_imports():
+    # the reader itself can fail: it finds absolute imports of both forms, not relative ones
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "m.py"
+        path.write_text("import optframe.ik.arm\nfrom optframe.studies import store\nfrom .x import y\n")
+        assert imported_modules(path) == {"optframe.ik.arm", "optframe.studies"}
