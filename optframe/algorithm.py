@@ -146,9 +146,12 @@ class Algorithm(Generic[P], metaclass=_AlgorithmMeta):
     itself: it asks the evaluator, which counts, enforces the budget and keeps the best point.
     It marks each iteration with ``evaluator.iteration()``.
 
-    ``name`` is optional: an instance built from the registry is named by its registered name
-    (so ``Result.method`` is a spec that runs again), a directly built one by the name it is
-    registered under, else by the class's ``name``, else by the class name.
+    ``name`` is optional: an instance built from the registry is named by the name it was looked
+    up by (so ``Result.method`` is a spec that runs again). The registry stamps every name it
+    loads the class under on the class itself (``registered_names``), so a directly built
+    instance of a registered class takes that name (the declared ``name`` when it is one of
+    them, else the first name loaded); a class the registry never loaded takes its declared
+    ``name``, else its class name. The contract never asks the registry.
 
     ``needs_finite_bounds = True`` (the default) makes the chain refuse infinite bounds before
     the stage runs (:func:`optframe.bounds.require_finite`); the plugin need not check again.
@@ -165,6 +168,9 @@ class Algorithm(Generic[P], metaclass=_AlgorithmMeta):
     """
 
     name: str = ""
+    #: The names the registry loaded this very class under (stamped by the registry; a subclass
+    #: does not inherit them: read through :meth:`default_name`).
+    registered_names: ClassVar[tuple[str, ...]] = ()
     params_type: ClassVar[type[Params]] = Params
     role: ClassVar[str] = "global"
     stochastic: ClassVar[bool] = True
@@ -194,7 +200,7 @@ class Algorithm(Generic[P], metaclass=_AlgorithmMeta):
     def __init__(self, params: P | None = None, **kwargs: Any):
         if params is not None and kwargs:
             raise TypeError("pass either a params_type instance or keyword arguments, not both")
-        self.name = self.__dict__.get("name") or _default_name(type(self))
+        self.name = self.__dict__.get("name") or type(self).default_name()
         ptype = type(self).params_type
         self.params = params if params is not None else ptype.build(self.name, **kwargs)  # type: ignore[assignment]
         if not isinstance(self.params, ptype):
@@ -207,6 +213,22 @@ class Algorithm(Generic[P], metaclass=_AlgorithmMeta):
         self.name = name  # read by __init__, so parameter errors name the registered name
         self.__init__(**kwargs)  # type: ignore[misc]
         return self
+
+    @classmethod
+    def default_name(cls) -> str:
+        """The name of an instance built directly: a name the registry stamped on this class (its
+        declared ``name`` when it is one of them, else the first), else the declared ``name``,
+        else the class name.
+        """
+        stamped: tuple[str, ...] = cls.__dict__.get("registered_names", ())
+        if cls.name in stamped or (not stamped and cls.name):
+            return cls.name
+        return stamped[0] if stamped else cls.__name__
+
+    def configured(self, **changes: Any) -> Algorithm[P]:
+        """A new instance of the same class and name with some parameters changed."""
+        values = {f.name: getattr(self.params, f.name) for f in dataclasses.fields(self.params)}
+        return type(self).from_registry(self.name, **{**values, **changes})
 
     @abc.abstractmethod
     def run(self, evaluator: Evaluator, start: Start, rng: np.random.Generator, stopping: Stopping) -> Outcome:
@@ -242,18 +264,6 @@ def _generic_params(cls: type) -> type[Params] | None:
             if isinstance(arg, type) and issubclass(arg, Params):
                 return arg
     return None
-
-
-def _default_name(cls: type[Algorithm[Any]]) -> str:
-    """The registered name of ``cls`` (its declared ``name`` when it is one of them), else the
-    declared ``name``, else the class name.
-    """
-    from .registry import algorithms
-
-    names = algorithms.names_of(cls)
-    if cls.name in names or (not names and cls.name):
-        return cls.name
-    return names[0] if names else cls.__name__
 
 
 # --------------------------------------------------------------------- services for plugins

@@ -12,6 +12,11 @@ The built-in plugins are registered this way too, from optframe's own ``pyprojec
 Two plugins claiming one name is an error, never a silent override: that name is refused
 (naming both claimants) while every other name keeps working. Entry points are indexed by
 name and imported only when one of their names is asked for.
+
+The registry stamps each algorithm class it loads with the name it loaded it under
+(:attr:`Algorithm.registered_names <optframe.algorithm.Algorithm.registered_names>`), so the
+contracts below it never ask the registry for a name: the registry sits above
+:mod:`optframe.algorithm` and :mod:`optframe.problem`, and they never import it.
 """
 
 from __future__ import annotations
@@ -20,12 +25,12 @@ import inspect
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from importlib.metadata import EntryPoint, entry_points
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+from .algorithm import Algorithm
 from .errors import ParameterError, RegistryError, UnknownNameError, suggest
-
-if TYPE_CHECKING:
-    from .problem import Problem
+from .problem import Problem
+from .spec import parse_stage
 
 ALGORITHM_GROUP = "optframe.algorithms"
 RUNTIME = "python"  # the source of plugins registered at run time
@@ -101,14 +106,6 @@ class Registry:
         self._load_all()
         return dict(sorted(self._broken.items()))
 
-    def names_of(self, obj: Any) -> list[str]:
-        """The names ``obj`` is registered under, found without loading other plugins."""
-        index = self._eps()
-        names = [e.name for e in self._entries.values() if e.obj is obj]
-        target = f"{getattr(obj, '__module__', '')}:{getattr(obj, '__qualname__', '')}"
-        names += [name for name in sorted(self._pending) if any(ep.value == target for ep in index[name])]
-        return names
-
     def __contains__(self, name: object) -> bool:
         if not isinstance(name, str):
             return False
@@ -134,7 +131,9 @@ class Registry:
 
     def remove(self, name: str) -> None:
         """Unregister ``name`` (for plugins added at run time, e.g. in tests)."""
-        self._entries.pop(name, None)
+        entry = self._entries.pop(name, None)
+        if entry is not None:
+            _unstamp(entry.obj, name)
 
     def reload(self) -> None:
         """Read the entry points again (e.g. after installing a plugin package); plugins
@@ -192,9 +191,10 @@ class Registry:
         )
         for name, member in members.items():
             if name in self._entries:
+                first = self._entries.pop(name)
+                _unstamp(first.obj, name)
                 self._broken[name] = (
-                    f"duplicate {self.kind} name {name!r}: registered by "
-                    f"{self._entries.pop(name).source} and again by {_source(ep)}"
+                    f"duplicate {self.kind} name {name!r}: registered by {first.source} and again by {_source(ep)}"
                 )
             elif name not in self._broken:
                 problem = self.check(member) if self.check is not None else None
@@ -209,6 +209,10 @@ class Registry:
                 f"duplicate {self.kind} name {name!r}: registered by {self._entries[name].source} and again by {source}"
             )
         self._entries[name] = Entry(name, obj, source)
+        if _is_algorithm_class(obj):  # stamp the name on the class itself (not inherited by subclasses)
+            stamped = obj.__dict__.get("registered_names", ())
+            if name not in stamped:
+                obj.registered_names = (*stamped, name)
 
     def _claimant(self, name: str) -> str:
         if name in self._entries:
@@ -221,10 +225,18 @@ def _source(ep: EntryPoint) -> str:
     return f"{dist.name if dist else '?'} ({ep.value})"
 
 
-def _not_an_algorithm(obj: Any) -> str | None:
-    from .algorithm import Algorithm
+def _is_algorithm_class(obj: Any) -> bool:
+    return isinstance(obj, type) and issubclass(obj, Algorithm)
 
-    if isinstance(obj, Alias) or (isinstance(obj, type) and issubclass(obj, Algorithm)):
+
+def _unstamp(obj: Any, name: str) -> None:
+    """Take ``name`` off the class's stamped names (it is no longer registered under it)."""
+    if _is_algorithm_class(obj):
+        obj.registered_names = tuple(n for n in obj.__dict__.get("registered_names", ()) if n != name)
+
+
+def _not_an_algorithm(obj: Any) -> str | None:
+    if isinstance(obj, Alias) or _is_algorithm_class(obj):
         return None
     return f"{obj!r} is not an Algorithm subclass or an Alias"
 
@@ -276,9 +288,6 @@ def make_problem(spec: str) -> Problem:
     Problem
         The problem; an unknown name or argument raises an error naming the valid ones.
     """
-    from .problem import Problem
-    from .spec import parse_stage
-
     stage = parse_stage(spec)
     factory = problems.get(stage.name)
     args, kwargs = _bind(factory, stage.kwargs, f"problem {stage.name!r}")
