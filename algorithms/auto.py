@@ -15,7 +15,7 @@ from typing import Literal
 import numpy as np
 
 from optframe.algorithm import Outcome, Start
-from optframe.chain import Chain, CompositeStage, RunContext, run_items
+from optframe.chain import CompositeStage, RunContext, build_chain, run_items
 from optframe.params import Params, param
 from optframe.problem import Problem
 from optframe.result import Result
@@ -204,6 +204,6 @@ class Auto(CompositeStage[AutoParams]):
         self, run: RunContext, start: Start, rng: np.random.Generator
     ) -> tuple[Outcome | None, list[Result], bool]:
         ev = run.evaluator
-        chain = Chain.from_spec(self.plan_for(ev.problem, ev.remaining))
+        chain = build_chain(self.plan_for(ev.problem, ev.remaining))
         outcome, results, stopped, _ = run_items(chain, run, start, rng)
         return outcome, results, stopped

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from optframe.algorithm import Outcome, Start
-from optframe.chain import Chain, CompositeStage, RunContext, run_items
+from optframe.chain import Chain, CompositeStage, RunContext, build_chain, run_items
 from optframe.params import Params, param
 from optframe.result import Result
 
@@ -57,7 +57,7 @@ class Descent(CompositeStage[DescentParams]):
     def _part(self, name: str, memory: bool, cap: int | None) -> Chain:
         """The stage ``name`` as a one-stage chain with the chain options ``budget`` and ``memory``."""
         opts = ", ".join(o for o in (f"budget={cap}" if cap else "", "memory=True" if memory else "") if o)
-        return Chain.from_spec(f"{name}({opts})" if opts else name)
+        return build_chain(f"{name}({opts})" if opts else name)
 
     def run_in(
         self, run: RunContext, start: Start, rng: np.random.Generator

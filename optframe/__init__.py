@@ -7,7 +7,7 @@ entry points.
 """
 
 from .algorithm import Algorithm, Outcome, Start, require_stop_rule, start_point
-from .chain import Chain, as_chain
+from .assemble import as_chain, as_problem, build_chain
 from .errors import (
     BoundsError,
     ObjectiveError,
@@ -21,10 +21,11 @@ from .errors import (
 from .evaluator import Evaluator
 from .minimize import minimize
 from .params import Params, param
-from .problem import FunctionProblem, Problem, as_problem
+from .problem import FunctionProblem, Problem
 from .registry import Alias, make_problem, register_algorithm, register_problem
 from .result import IterationInfo, Result, Stopping, StopReason, declare_stop_reason
 from .seeding import make_rng, seed_sequence
+from .stages import Chain
 
 __version__ = "0.1.0"
 
@@ -78,7 +79,7 @@ def make_algorithm(spec: str) -> Chain:
     Chain
         The chain, ready for :func:`minimize` (``method=``).
     """
-    return Chain.from_spec(spec)
+    return build_chain(spec)
 
 
 __all__.append("make_algorithm")

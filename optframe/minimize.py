@@ -8,11 +8,12 @@ from typing import Any
 import numpy as np
 
 from .algorithm import Algorithm
-from .chain import Chain, as_chain
+from .assemble import as_chain, as_problem
 from .errors import BoundsError, ParameterError, suggest
-from .problem import FunctionProblem, Problem, as_problem
+from .problem import FunctionProblem, Problem
 from .result import IterationInfo, Result, Stopping
 from .seeding import SeedLike
+from .stages import Chain
 
 #: The method used when none is given: ``auto``, a portfolio planned from the problem's
 #: properties (optframe.algorithms.auto: a probe, then restarts of a global stage each followed
@@ -232,12 +233,4 @@ def _with_parameters(chain: Chain, params: dict[str, Any]) -> Chain:
             f"options {sorted(params)} are ambiguous for the chain {chain.spec!r} (parameters of its stages): "
             "set them in the spec, e.g. 'em(m=20)>mdfp(step=0.5)'"
         )
-    stage = chain.stages[0]
-    merged = {**_explicit(stage), **params}
-    return Chain([type(stage)(**merged)])
-
-
-def _explicit(stage: Algorithm) -> dict[str, Any]:
-    import dataclasses
-
-    return {f.name: getattr(stage.params, f.name) for f in dataclasses.fields(stage.params)}
+    return Chain([chain.stages[0].configured(**params)])

@@ -297,33 +297,3 @@ class FunctionProblem(Problem):
             return g.reshape(X.shape)
         expected = X.shape[1:] if X.shape[0] == 1 else X.shape
         raise ShapeError(f"{self.name}: gradient has shape {g.shape}, expected {expected}")
-
-
-def as_problem(fun: Any, bounds: Any = None, *, jac: Any = None, vectorized: bool = False) -> Problem:
-    """A :class:`Problem` from a problem, a registry spec string, or a callable with bounds.
-
-    Parameters
-    ----------
-    fun : Problem, str or callable
-        A problem (returned as it is), a registry spec such as ``"hedar:booth"``, or a callable.
-    bounds : sequence of (min, max) pairs or ``scipy.optimize.Bounds``, optional
-        Required for a callable; refused with a problem.
-    jac : callable or bool, optional
-        The gradient of a callable (see :class:`FunctionProblem`).
-    vectorized : bool
-        Whether a callable takes a batch ``(k, n)``.
-
-    Returns
-    -------
-    Problem
-        The problem.
-    """
-    if isinstance(fun, Problem):
-        if bounds is not None or jac is not None:
-            raise TypeError(f"bounds and jac come from the problem {fun.name!r}; do not pass them too")
-        return fun
-    if isinstance(fun, str):
-        from .registry import make_problem
-
-        return make_problem(fun)
-    return FunctionProblem(fun, bounds, jac=jac, vectorized=vectorized)

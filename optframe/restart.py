@@ -36,11 +36,10 @@ import numpy as np
 
 from . import sizing
 from .algorithm import Algorithm, Outcome, Start
-from .chain import Chain
 from .errors import ParameterError, SpecError
 from .params import Params, param
 from .result import Result
-from .stages import CompositeStage, RunContext, capped_budget, ends_enclosing, run_items
+from .stages import Chain, CompositeStage, RunContext, capped_budget, ends_enclosing, run_items
 
 #: Parameter names taken for the population when a stage declares no ``population_param``
 #: (pycma's and scipy's ``popsize``, NLopt's ``population``, EM's ``m``).
@@ -126,11 +125,10 @@ class Restart(CompositeStage[RestartParams]):
         elif base == "auto":
             base = sizing.population(n)
         stage = self.body.stages[index]
-        explicit = {f.name: getattr(stage.params, f.name) for f in dataclasses.fields(stage.params)}
         grown = int(round(base * self.params.grow**i))
-        explicit[key] = grown if self.params.max_population is None else min(grown, self.params.max_population)
+        size = grown if self.params.max_population is None else min(grown, self.params.max_population)
         stages = list(self.body.stages)
-        stages[index] = type(stage)(**explicit)
+        stages[index] = stage.configured(**{key: size})  # the same class and name, one parameter grown
         return Chain(stages, options=self.body.options)
 
     def budget_at(self, i: int) -> int | None:

@@ -1,36 +1,37 @@
-"""Running stages on one shared evaluator: the machinery under :class:`optframe.chain.Chain`.
+"""A :class:`Chain` of stages and how its stages run on one shared evaluator.
 
-:func:`run_items` runs a chain's stages in order in a :class:`RunContext` (the evaluator, the
-stopping rules and the basin memory the stages share), handing each stage's population or best
-point to the next. :func:`run_stage` runs one stage under its chain options
-(:class:`StageOptions`: ``top``, ``budget``, ``memory``): it applies the stage's own budget cap,
-turns a stop signal into the stage's stop reason (the evaluator's latched signal wins over what
-a plugin returns) and builds the stage's :class:`~optframe.result.Result`, judged by
-:func:`judge`. A :class:`CompositeStage` (a restart loop, a portfolio) runs stages of its own
-through the same functions.
+:class:`Chain` is data (configured algorithms and their chain options) and the run driver
+(:meth:`Chain.run`); building one from a spec string is :mod:`optframe.assemble`, and
+:mod:`optframe.chain` gathers the public names. :func:`run_items` runs a chain's stages in
+order in a :class:`RunContext` (the evaluator, the stopping rules and the basin memory the
+stages share), handing each stage's population or best point to the next. :func:`run_stage`
+runs one stage under its chain options (:class:`StageOptions`: ``top``, ``budget``,
+``memory``): it applies the stage's own budget cap, turns a stop signal into the stage's stop
+reason (the evaluator's latched signal wins over what a plugin returns) and builds the stage's
+:class:`~optframe.result.Result`, judged by :func:`judge`. A :class:`CompositeStage` (a restart
+loop, a portfolio) runs stages of its own through the same functions.
 """
 
 from __future__ import annotations
 
 import abc
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from .algorithm import Algorithm, Outcome, P, Start
 from .basins import DEFAULT_SIGMA, BasinMemory
+from .bounds import require_finite
 from .errors import BudgetExhausted, CallbackStop, RegistryError, SpecError, StopRun, TargetReached, TimeLimitReached
 from .evaluator import Evaluator
 from .multistart import Refined, multistart, new_starts, remember
 from .problem import Problem
-from .result import STOP_REASONS, Result, Stopping
-
-if TYPE_CHECKING:  # (the chain imports this module)
-    from .chain import Chain
+from .result import STOP_REASONS, IterationInfo, Result, Stopping
+from .seeding import SeedLike, make_rng
 
 _SIGNALS = {"budget": BudgetExhausted, "target": TargetReached, "time": TimeLimitReached, "callback": CallbackStop}
 
@@ -125,6 +126,121 @@ def stage_spec(algorithm: Algorithm, options: StageOptions) -> str:
     if inner.endswith(")"):
         return f"{inner[:-1]}, {', '.join(extra)})"
     return f"{inner}({', '.join(extra)})"
+
+
+class Chain:
+    """Stages run in order on one shared evaluator. Build one from a spec with
+    :func:`optframe.assemble.build_chain` (or :func:`optframe.make_algorithm`).
+
+    ``tops[i] = k`` makes stage ``i`` a multi-start stage: it runs once from each of the ``k``
+    best points handed over by the previous stage (spec option ``top=k``, e.g. ``em>lm(top=8)``),
+    and hands the ``k`` refined points on as its population. This is how several distinct
+    solutions are found in one run.
+
+    Parameters
+    ----------
+    stages : sequence of Algorithm
+        The stages, run in order; each starts from what the previous one handed on.
+    tops : sequence of int or None, optional
+        ``top=k`` per stage (None: one start); give ``tops`` or ``options``, not both.
+    options : sequence of StageOptions, optional
+        Every chain option of each stage (``top``, ``budget``, ``memory``), as parsed from a spec.
+    """
+
+    def __init__(
+        self,
+        stages: Sequence[Algorithm],
+        tops: Sequence[int | None] | None = None,
+        options: Sequence[StageOptions] | None = None,
+    ):
+        stages = list(stages)
+        if not stages:
+            raise SpecError("a chain needs at least one stage")
+        for s in stages:
+            if not isinstance(s, Algorithm):
+                raise TypeError(f"chain stages must be Algorithm instances, got {type(s).__name__}")
+        if options is None:
+            tops = list(tops) if tops is not None else [None] * len(stages)
+            if len(tops) != len(stages):
+                raise ValueError(f"tops has {len(tops)} entries for {len(stages)} stages")
+            options = [StageOptions.parse(s.name, top=k) for s, k in zip(stages, tops, strict=True)]
+        elif tops is not None:
+            raise ValueError("give tops or options, not both")
+        options = list(options)
+        if len(options) != len(stages):
+            raise ValueError(f"options has {len(options)} entries for {len(stages)} stages")
+        for s, o in zip(stages, options, strict=True):
+            if isinstance(s, CompositeStage) and o != StageOptions():
+                raise SpecError(
+                    f"{s.spec}: a composite stage takes no chain options (give a restart its budget in '*(budget=...)')"
+                )
+        self.stages = stages
+        self.options = options
+
+    @property
+    def tops(self) -> list[int | None]:
+        return [o.top for o in self.options]
+
+    @property
+    def spec(self) -> str:
+        return ">".join(stage_spec(s, o) for s, o in zip(self.stages, self.options, strict=True))
+
+    @property
+    def stochastic(self) -> bool:
+        return any(s.stochastic for s in self.stages)
+
+    def __repr__(self) -> str:
+        return f"<Chain {self.spec}>"
+
+    def run(
+        self,
+        problem: Problem,
+        *,
+        x0: Any = None,
+        seed: SeedLike = None,
+        stopping: Stopping | None = None,
+        callback: Callable[[IterationInfo], Any] | None = None,
+        nonfinite: str = "stop",
+        success_atol: float | None = None,
+    ) -> Result:
+        """Run every stage on ``problem`` and return the combined :class:`Result`."""
+        stopping = stopping or Stopping()
+        if not problem.has_finite_bounds:  # checked here once for every stage that needs it
+            for stage in self.stages:
+                if stage.needs_finite_bounds:
+                    require_finite(problem.lower, problem.upper, stage.name)
+        start = Start.of(x0, problem.lower, problem.upper, problem.name)
+        rng = make_rng(seed)
+        ev = Evaluator(
+            problem,
+            max_evals=stopping.max_evals,
+            max_time=stopping.max_time,
+            target=stopping.target,
+            nonfinite=nonfinite,
+            callback=callback,
+        )
+        run = RunContext(ev, stopping, success_atol)
+        outcome, results, _, start = run_items(self, run, start, rng)
+        last = results[-1]
+        x, fun = best_point(ev, start)
+        composite = any(isinstance(s, CompositeStage) for s in self.stages)
+        return Result(
+            x=x,
+            fun=fun,
+            nfev=ev.nfev,
+            njev=ev.njev,
+            nit=ev.nit,
+            success=judge(problem, x, fun, last.stop_reason, success_atol, stopping.target),
+            message=last.message,
+            time=ev.elapsed,
+            stop_reason=last.stop_reason,
+            trace=ev.trace,
+            stages=results if len(self.stages) > 1 or composite else [],
+            method=self.spec,
+            problem=problem.name,
+            population=None if outcome is None else outcome.population,
+            population_f=None if outcome is None else outcome.population_f,
+        )
 
 
 def run_items(

@@ -35,9 +35,11 @@ from typing import Any
 import numpy as np
 
 from .algorithm import Algorithm
-from .chain import Chain, as_chain
+from .assemble import as_chain
 from .problem import FunctionProblem, Problem
+from .registry import make_problem
 from .result import STOP_REASONS, Result, Stopping
+from .stages import Chain
 
 __all__ = [
     "ALGORITHM_CHECKS",
@@ -241,8 +243,6 @@ def check_algorithm(method: Method) -> None:
 # --------------------------------------------------------------------- problem checks
 def _problem(problem: Problem | str) -> Problem:
     if isinstance(problem, str):
-        from .registry import make_problem
-
         return make_problem(problem)
     return problem
 

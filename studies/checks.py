@@ -36,13 +36,13 @@ class PairChecks(FieldChecks):
         self, algorithms: tuple[Entry, ...], problems: tuple[Entry, ...], stopping: dict[str, Any], start: str
     ) -> dict[str, float | None]:
         """Build every chain and problem once; check the pairs that cannot run together."""
-        from optframe.chain import Chain
+        from optframe.chain import build_chain
         from optframe.registry import make_problem
 
         chains = {}
         for a in algorithms:
             try:
-                chains[a.label] = Chain.from_spec(a.spec)
+                chains[a.label] = build_chain(a.spec)
             except Exception as exc:  # any plugin error is a study error, reported with its key
                 self.fail(f"{a.key}.spec", f"{a.spec!r}: {_why(exc)}")
         built = {}

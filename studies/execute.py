@@ -42,7 +42,7 @@ def _problem(spec: str) -> Any:
 
 def execute_run(task: RunTask) -> RunRecord:
     """Run ``task`` and return its record (plain data); a failing run returns its error instead."""
-    from optframe.chain import Chain
+    from optframe.chain import build_chain
     from optframe.result import Stopping
     from optframe.seeding import make_rng
 
@@ -63,7 +63,7 @@ def execute_run(task: RunTask) -> RunRecord:
         load_plugins(task.plugins)
         problem = _problem(task.problem_spec)
         rec["n"], rec["f_star"] = problem.n, problem.f_star
-        chain = Chain.from_spec(task.algorithm_spec)
+        chain = build_chain(task.algorithm_spec)
         x0 = _start(task, problem)
         rec["x0"] = None if x0 is None else x0.tolist()
         rules = dict(task.stopping)

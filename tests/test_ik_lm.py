@@ -95,7 +95,7 @@ def test_lm_on_ik_problem_reaches_the_true_tolerances(orientation):
     arm = get_robot("puma560")
     q = np.radians([15, 25, 35, 45, 55, 65])
     p = IKProblem(arm, make_target(joints=q, arm=arm), orientation=orientation)
-    res = optframe.Chain.from_spec("lm").run(p, x0=q + 0.1, seed=0, stopping=Stopping(max_evals=500))
+    res = optframe.make_algorithm("lm").run(p, x0=q + 0.1, seed=0, stopping=Stopping(max_evals=500))
     err = p.errors(res.x)
     assert err.position < 1e-9
     # The paper's quartic orientation term flattens the least-squares problem near a solution.
@@ -110,7 +110,7 @@ def test_lm_wraps_periodic_joints():
     p = IKProblem(arm, make_target(joints=q, arm=arm), orientation="frame", release_limits=True)
     x0 = q.copy()
     x0[0] = math.radians(-178.0)  # 3 degrees away across the wrap
-    res = optframe.Chain.from_spec("lm").run(p, x0=x0, seed=0, stopping=Stopping(max_evals=200))
+    res = optframe.make_algorithm("lm").run(p, x0=x0, seed=0, stopping=Stopping(max_evals=200))
     assert res.success
     assert res.x[0] == pytest.approx(q[0], abs=1e-8)
 
@@ -119,7 +119,7 @@ def test_em_then_lm_chain_runs_on_ik():
     arm = get_robot("general3r")
     q = np.radians([60, 70, 80])
     p = IKProblem(arm, make_target(joints=q, arm=arm), orientation="frame")
-    res = optframe.Chain.from_spec("em(m=10, max_iter=20)>lm").run(p, seed=1, stopping=Stopping(max_evals=2000))
+    res = optframe.make_algorithm("em(m=10, max_iter=20)>lm").run(p, seed=1, stopping=Stopping(max_evals=2000))
     assert len(res.stages) == 2 and res.stages[1].method.startswith("lm")
     assert np.isfinite(res.fun)
 
@@ -132,7 +132,7 @@ class NaNResiduals(Rosenbrock):
 
 
 def test_evaluator_residuals_non_finite_ends_the_run():
-    res = optframe.Chain.from_spec("lm").run(NaNResiduals(), x0=[0.9, 0.0], seed=0, stopping=Stopping(max_evals=50))
+    res = optframe.make_algorithm("lm").run(NaNResiduals(), x0=[0.9, 0.0], seed=0, stopping=Stopping(max_evals=50))
     assert res.stop_reason == "nonfinite"
 
 
