@@ -19,7 +19,7 @@ from .bounds import project, require_finite
 from .errors import OutOfBoundsError, ParameterError, ShapeError, format_point
 from .evaluator import Evaluator
 from .params import Params
-from .result import Stopping, declare_stop_reason, stop_reason
+from .result import Stopping, StopReason, class_stop_reasons, stop_reason
 
 
 @dataclass
@@ -98,8 +98,11 @@ class Start:
 class Outcome:
     """What a stage's ``run`` returns when it ends by its own rule (not by a StopRun signal).
 
-    ``stop_reason`` must be declared (a built-in of :data:`optframe.result.STOP_REASONS` or one
-    of the algorithm's ``stop_reasons``); an unknown one fails here, listing the valid ones.
+    ``stop_reason`` must be an identifier declared for the stage that returns it (a built-in of
+    :data:`optframe.result.STOP_REASONS` or one of its class's ``stop_reasons``). An outcome does
+    not know its stage, so it checks the spelling only; the chain checks the declaration where it
+    knows the stage's class (:meth:`Algorithm.declared_reason`), and an undeclared reason fails
+    there, naming the class and listing its valid reasons.
 
     Attributes
     ----------
@@ -119,7 +122,8 @@ class Outcome:
     population_f: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        stop_reason(self.stop_reason)  # raises, listing the declared reasons
+        if not isinstance(self.stop_reason, str) or not self.stop_reason.isidentifier():
+            raise ParameterError(f"a stop reason must be an identifier, got {self.stop_reason!r}")
 
 
 #: The parameters dataclass of an algorithm (``Algorithm[P]``; a bare ``Algorithm`` is ``Algorithm[Params]``).
@@ -142,7 +146,10 @@ class Algorithm(Generic[P], metaclass=_AlgorithmMeta):
     derived from it; it may also be set explicitly). It sets ``role`` (``"global"``: explores
     the box from nothing or a population; ``"local"``: refines one start point), may declare
     its own ``stop_reasons`` (name -> ``(category, meaning)``, category ``"converged"``,
-    ``"stopped"`` or ``"failed"``) and implements :meth:`run`. It never counts evaluations
+    ``"stopped"`` or ``"failed"``; keyed by the class and inherited by its subclasses, so
+    another plugin may give the same word another meaning) and implements :meth:`run`. It may
+    return those and the built-ins (:data:`optframe.result.STOP_REASONS`), nothing else. It never
+    counts evaluations
     itself: it asks the evaluator, which counts, enforces the budget and keeps the best point.
     It marks each iteration with ``evaluator.iteration()``.
 
@@ -177,6 +184,8 @@ class Algorithm(Generic[P], metaclass=_AlgorithmMeta):
     needs_finite_bounds: ClassVar[bool] = True
     stop_reasons: ClassVar[Mapping[str, tuple[str, str]]] = {}
     params: P
+    #: The class's ``stop_reasons`` merged with its bases' and validated (set at class creation).
+    declared_stop_reasons: ClassVar[Mapping[str, StopReason]] = {}
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -194,8 +203,7 @@ class Algorithm(Generic[P], metaclass=_AlgorithmMeta):
             derived = _generic_params(cls)
             if derived is not None:
                 cls.params_type = derived
-        for reason, (category, doc) in cls.__dict__.get("stop_reasons", {}).items():
-            declare_stop_reason(reason, category, doc, source=f"{cls.__module__}.{cls.__qualname__}")
+        cls.declared_stop_reasons = class_stop_reasons(cls)  # keyed by the class: no global vocabulary
 
     def __init__(self, params: P | None = None, **kwargs: Any):
         if params is not None and kwargs:
@@ -224,6 +232,13 @@ class Algorithm(Generic[P], metaclass=_AlgorithmMeta):
         if cls.name in stamped or (not stamped and cls.name):
             return cls.name
         return stamped[0] if stamped else cls.__name__
+
+    @classmethod
+    def declared_reason(cls, reason: str) -> StopReason:
+        """The declaration of ``reason`` for this class: its own ``stop_reasons`` (with its bases')
+        first, then the global ones; an undeclared reason fails naming the class.
+        """
+        return stop_reason(reason, cls.declared_stop_reasons, f"{cls.__module__}.{cls.__qualname__}")
 
     def configured(self, **changes: Any) -> Algorithm[P]:
         """A new instance of the same class and name with some parameters changed."""

@@ -14,7 +14,7 @@ import numpy as np
 from .algorithm import Algorithm, Outcome, Start
 from .basins import BasinMemory
 from .evaluator import Evaluator
-from .result import CONVERGED, Stopping
+from .result import Stopping
 
 
 def remember(memory: BasinMemory, start: Start, ev: Evaluator) -> None:
@@ -95,4 +95,5 @@ def multistart(
             refined.values.append(np.inf if f is None else f)
     ev.begin_scope()
     last = refined.reasons[-1]
-    return refined.outcome("converged" if all(r in CONVERGED for r in refined.reasons) else last)
+    converged = all(type(algorithm).declared_reason(r).category == "converged" for r in refined.reasons)
+    return refined.outcome("converged" if converged else last)

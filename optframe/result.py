@@ -38,7 +38,10 @@ class StopReason:
     source: str = "optframe"
 
 
-_REASONS: dict[str, StopReason] = {
+#: The framework's own stop reasons: the signals of the evaluator (budget, target, time,
+#: callback, nonfinite) and the words every algorithm may use. No class may give one of them
+#: another category.
+_BUILTINS: dict[str, StopReason] = {
     "budget": StopReason("stopped", "the evaluation budget was spent"),
     "max_iter": StopReason("stopped", "the iteration cap was reached"),
     "gtol": StopReason("converged", "the gradient norm fell below gtol"),
@@ -52,15 +55,40 @@ _REASONS: dict[str, StopReason] = {
     "ftol": StopReason("converged", "improvements became smaller than ftol"),
     "stalled": StopReason("failed", "the algorithm could make no further progress"),
 }
+#: The global vocabulary: the built-ins and what :func:`declare_stop_reason` added. A class's
+#: own ``stop_reasons`` are not here: they are keyed by the class (:func:`class_stop_reasons`).
+_REASONS: dict[str, StopReason] = dict(_BUILTINS)
+
+
+def checked_stop_reason(name: str, category: str, doc: str, source: str) -> StopReason:
+    """A declaration, validated: ``name`` an identifier, ``category`` one of :data:`CATEGORIES`,
+    and a built-in's category never changed (a same-category declaration keeps the built-in).
+    """
+    if not isinstance(name, str) or not name.isidentifier():
+        raise ParameterError(f"{source}: a stop reason must be an identifier, got {name!r}")
+    if category not in CATEGORIES:
+        raise ParameterError(
+            f"{source}: stop reason {name!r}: category must be one of {', '.join(CATEGORIES)}; got {category!r}"
+        )
+    known = _BUILTINS.get(name)
+    if known is not None:
+        if known.category != category:
+            raise RegistryError(
+                f"stop reason {name!r} is already declared as {known.category!r} by {known.source}; "
+                f"{source} declares it {category!r}"
+            )
+        return known
+    return StopReason(category, doc, source)
 
 
 def declare_stop_reason(name: str, category: str, doc: str, *, source: str = "python") -> None:
-    """Declare a stop reason a plugin's :class:`~optframe.algorithm.Outcome` may carry.
+    """Declare a global stop reason: one that any stage may return, like the built-ins.
 
-    An :class:`~optframe.algorithm.Algorithm` subclass usually declares its own through the
-    class variable ``stop_reasons = {"swarm_collapsed": ("converged", "the swarm collapsed")}``,
-    which calls this at class creation. Declaring a known name again with the same category is
-    allowed; with another category it is an error (one name, one meaning).
+    A plugin declares its own reasons in its class instead, with the class variable
+    ``stop_reasons = {"swarm_collapsed": ("converged", "the swarm collapsed")}``: those are
+    keyed by the class (inherited by subclasses), so two plugins may give one word two
+    meanings. A global reason is one word with one meaning for the whole process: declaring a
+    known global name again with the same category is allowed, with another it is an error.
 
     Parameters
     ----------
@@ -73,10 +101,7 @@ def declare_stop_reason(name: str, category: str, doc: str, *, source: str = "py
     source : str
         Who declares it (shown in error messages).
     """
-    if not isinstance(name, str) or not name.isidentifier():
-        raise ParameterError(f"a stop reason must be an identifier, got {name!r}")
-    if category not in CATEGORIES:
-        raise ParameterError(f"stop reason {name!r}: category must be one of {', '.join(CATEGORIES)}; got {category!r}")
+    declared = checked_stop_reason(name, category, doc, source)
     known = _REASONS.get(name)
     if known is not None:
         if known.category != category:
@@ -85,23 +110,40 @@ def declare_stop_reason(name: str, category: str, doc: str, *, source: str = "py
                 f"{source} declares it {category!r}"
             )
         return
-    _REASONS[name] = StopReason(category, doc, source)
+    _REASONS[name] = declared
 
 
-def stop_reason(name: str) -> StopReason:
-    """The declaration of ``name``; an unknown name fails with the list of valid ones."""
-    try:
-        return _REASONS[name]
-    except (KeyError, TypeError):
-        valid = ", ".join(sorted(_REASONS))
-        raise ParameterError(
-            f"unknown stop reason {name!r}: declare it with the class variable stop_reasons "
-            f"(or optframe.declare_stop_reason) as converged, stopped or failed. Valid stop reasons: {valid}"
-        ) from None
+def stop_reason(name: str, own: Mapping[str, StopReason] | None = None, who: str = "") -> StopReason:
+    """The declaration of ``name``: among ``own`` (a class's reasons, which win) and the global
+    ones. An unknown name fails naming ``who`` and listing the valid ones.
+    """
+    own = own or {}
+    if isinstance(name, str):
+        found = own.get(name) or _REASONS.get(name)
+        if found is not None:
+            return found
+    valid = ", ".join(sorted({*own, *_REASONS}))
+    by = f"{who} returned " if who else ""
+    raise ParameterError(
+        f"{by}unknown stop reason {name!r}: declare it with the class variable stop_reasons "
+        f"(or optframe.declare_stop_reason) as converged, stopped or failed. Valid stop reasons: {valid}"
+    )
+
+
+def class_stop_reasons(cls: type) -> dict[str, StopReason]:
+    """The stop reasons ``cls`` declares in ``stop_reasons``, merged along its MRO (a
+    subclass's declaration of a word wins over its base's), each validated.
+    """
+    merged: dict[str, StopReason] = {}
+    for klass in reversed(cls.__mro__):
+        source = f"{klass.__module__}.{klass.__qualname__}"
+        for reason, (category, doc) in klass.__dict__.get("stop_reasons", {}).items():
+            merged[reason] = checked_stop_reason(reason, category, doc, source)
+    return merged
 
 
 class _Reasons(Mapping[str, str]):
-    """Read-only live view: every declared stop reason -> its meaning."""
+    """Read-only live view: every global stop reason -> its meaning."""
 
     def __getitem__(self, name: str) -> str:
         return _REASONS[name].doc
@@ -114,7 +156,7 @@ class _Reasons(Mapping[str, str]):
 
 
 class _Converged(AbstractSet[str]):
-    """Read-only live view: the declared stop reasons of category ``converged``."""
+    """Read-only live view: the global stop reasons of category ``converged``."""
 
     def __contains__(self, name: object) -> bool:
         reason = _REASONS.get(name) if isinstance(name, str) else None
@@ -127,9 +169,11 @@ class _Converged(AbstractSet[str]):
         return sum(1 for _ in self)
 
 
-#: Every declared stop reason with its meaning (built-ins and plugins' own, a live view).
+#: The global stop reasons with their meaning (the built-ins and those of
+#: :func:`declare_stop_reason`; a live view). A class's own reasons are
+#: :meth:`Algorithm.declared_reason <optframe.algorithm.Algorithm.declared_reason>`'s.
 STOP_REASONS: Mapping[str, str] = _Reasons()
-#: Stop reasons that mean an algorithm converged by its own criterion (a live view).
+#: The global stop reasons that mean an algorithm converged by its own criterion (a live view).
 CONVERGED: AbstractSet[str] = _Converged()
 
 

@@ -26,11 +26,11 @@ import numpy as np
 from .algorithm import Algorithm, Outcome, P, Start
 from .basins import DEFAULT_SIGMA, BasinMemory
 from .bounds import require_finite
-from .errors import BudgetExhausted, CallbackStop, RegistryError, SpecError, StopRun, TargetReached, TimeLimitReached
+from .errors import BudgetExhausted, CallbackStop, SpecError, StopRun, TargetReached, TimeLimitReached
 from .evaluator import Evaluator
 from .multistart import Refined, multistart, new_starts, remember
 from .problem import Problem
-from .result import STOP_REASONS, IterationInfo, Result, Stopping
+from .result import IterationInfo, Result, Stopping
 from .seeding import SeedLike, make_rng
 
 _SIGNALS = {"budget": BudgetExhausted, "target": TargetReached, "time": TimeLimitReached, "callback": CallbackStop}
@@ -327,10 +327,9 @@ def run_stage(
             stopped = not (reason == "budget" and ev.nfev < outer)  # the stage's own cap lets the chain go on
             if refined.points:
                 outcome = refined.outcome(reason, detail)
-    if reason not in STOP_REASONS:
-        raise RegistryError(f"algorithm {algorithm.name!r} returned unknown stop reason {reason!r}")
+    declared = type(algorithm).declared_reason(reason)  # the stage's own meaning; undeclared: fails naming it
     x, fun = best_point(ev, start)
-    message = STOP_REASONS[reason] + (f": {detail}" if detail and detail != reason else "")
+    message = declared.doc + (f": {detail}" if detail and detail != reason else "")
     result = Result(
         x=x,
         fun=fun,

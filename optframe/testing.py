@@ -118,6 +118,19 @@ def _chain(method: Method) -> Chain:
     return as_chain(method)
 
 
+def _declared(chain: Chain, reason: str) -> bool:
+    """Whether ``reason`` is global or declared by the class of a stage of ``chain`` (or of the
+    body of a composite stage such as a restart): the classes a run's last reason may come from.
+    """
+    if reason in STOP_REASONS:
+        return True
+    for stage in chain.stages:
+        body = getattr(stage, "body", None)
+        if reason in type(stage).declared_stop_reasons or (isinstance(body, Chain) and _declared(body, reason)):
+            return True
+    return False
+
+
 def _run(
     method: Method, seed: int, *, with_gradient: bool = True, budget: int = BUDGET, x0: Any = None
 ) -> tuple[Result, CountedSphere]:
@@ -210,7 +223,7 @@ def check_result_fields(method: Method) -> None:
     """
     result, _ = _run(method, seed=7)
     who = result.method
-    _check(result.stop_reason in STOP_REASONS, f"{who}: undeclared stop reason {result.stop_reason!r}")
+    _check(_declared(_chain(method), result.stop_reason), f"{who}: undeclared stop reason {result.stop_reason!r}")
     _check(bool(result.message), f"{who}: empty message")
     _check(result.time >= 0, f"{who}: negative time")
     _check(result.trace.ndim == 2 and result.trace.shape[1] == 2, f"{who}: trace shape {result.trace.shape}")

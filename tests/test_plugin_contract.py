@@ -14,7 +14,9 @@ import optframe
 from optframe.algorithm import Algorithm, Outcome, Start, require_stop_rule, start_point
 from optframe.errors import BoundsError, ParameterError, RegistryError
 from optframe.params import Params, param
+from optframe.restart import Restart
 from optframe.result import CONVERGED, STOP_REASONS, declare_stop_reason, stop_reason
+from optframe.testing import check_result_fields
 
 
 @dataclass(frozen=True)
@@ -52,8 +54,10 @@ def test_params_type_comes_from_the_generic_parameter():
 
 
 def test_a_declared_stop_reason_has_a_category():
-    assert stop_reason("swarm_collapsed").category == "converged"
-    assert "swarm_collapsed" in STOP_REASONS and "swarm_collapsed" in CONVERGED
+    assert Swarm.declared_reason("swarm_collapsed").category == "converged"
+    assert Swarm.declared_reason("budget") is Algorithm.declared_reason("budget")  # the built-ins are everyone's
+    # keyed by the class: not part of the global vocabulary
+    assert "swarm_collapsed" not in STOP_REASONS and "swarm_collapsed" not in CONVERGED
     problem = optframe.FunctionProblem(lambda x: float(x @ x), [(-1, 1)] * 2)
     res = optframe.minimize(problem, method=Swarm(m=5), seed=0, max_evals=50)
     assert res.stop_reason == "swarm_collapsed" and res.nfev == 5
@@ -62,9 +66,102 @@ def test_a_declared_stop_reason_has_a_category():
     assert res.success is None
 
 
-def test_an_undeclared_stop_reason_lists_the_valid_ones():
-    with pytest.raises(ParameterError, match=r"unknown stop reason 'swarm_colapsed'.*Valid stop reasons: .*budget"):
-        Outcome("swarm_colapsed")
+class Typo(Swarm):
+    """Returns a misspelt stop reason."""
+
+    def run(self, evaluator, start, rng, stopping):
+        super().run(evaluator, start, rng, stopping)
+        return Outcome("swarm_colapsed")
+
+
+def _line():
+    return optframe.FunctionProblem(lambda x: float(x @ x), [(-1, 1)] * 2)
+
+
+def test_an_undeclared_stop_reason_is_refused_naming_the_class():
+    with pytest.raises(
+        ParameterError,
+        match=r"test_plugin_contract.Typo returned unknown stop reason 'swarm_colapsed'.*"
+        r"Valid stop reasons: .*budget.*swarm_collapsed",
+    ):
+        optframe.minimize(_line(), method=Typo(m=2), seed=0, max_evals=10)
+    for bad in ("two words", 3, ""):  # an outcome checks the spelling; the chain checks the declaration
+        with pytest.raises(ParameterError, match="a stop reason must be an identifier"):
+            Outcome(bad)
+
+
+class Simplex(Swarm):
+    """Declares 'simplex_small' as converged."""
+
+    stop_reasons = {"simplex_small": ("converged", "the simplex became small")}
+
+    def run(self, evaluator, start, rng, stopping):
+        super().run(evaluator, start, rng, stopping)
+        return Outcome("simplex_small", "here")
+
+
+class Stuck(Swarm):
+    """Another plugin's 'simplex_small': a failure."""
+
+    stop_reasons = {"simplex_small": ("failed", "the simplex collapsed before converging")}
+
+    def run(self, evaluator, start, rng, stopping):
+        super().run(evaluator, start, rng, stopping)
+        return Outcome("simplex_small", "here")
+
+
+def test_two_plugins_may_give_one_word_two_meanings():
+    a = optframe.minimize(_line(), method=Simplex(m=2), seed=0, max_evals=10)
+    b = optframe.minimize(_line(), method=Stuck(m=2), seed=0, max_evals=10)
+    assert a.stop_reason == b.stop_reason == "simplex_small"
+    assert a.message == "the simplex became small: here"
+    assert b.message == "the simplex collapsed before converging: here"
+    assert Simplex.declared_reason("simplex_small").category == "converged"
+    assert Stuck.declared_reason("simplex_small").category == "failed"
+    # in one chain, each stage's reason means what its own class says
+    both = optframe.minimize(_line(), method=optframe.Chain([Simplex(m=2), Stuck(m=2)]), seed=0, max_evals=10)
+    assert [s.message.split(":")[0] for s in both.stages] == [
+        "the simplex became small",
+        "the simplex collapsed before converging",
+    ]
+    # a multi-start stage judges its starts by its own class's categories
+    top = optframe.Chain([Swarm(m=3), Stuck(m=2)], tops=[None, 2])
+    assert top.run(_line(), seed=0).stages[1].stop_reason == "simplex_small"  # failed: not "converged"
+    top = optframe.Chain([Swarm(m=3), Simplex(m=2)], tops=[None, 2])
+    assert top.run(_line(), seed=0).stages[1].stop_reason == "converged"
+    for cls in (Simplex, Stuck):  # the conformance kit knows a reason from the stage's class, or a restart's body
+        check_result_fields(cls)
+        check_result_fields(optframe.Chain([Restart(optframe.Chain([cls()]), restarts=2)]))
+
+
+def test_a_subclass_inherits_and_may_redeclare_its_bases_reasons():
+    class Heir(Simplex):
+        """Inherits 'simplex_small' and 'swarm_collapsed'."""
+
+    class Redefined(Simplex):
+        """Gives 'simplex_small' its own meaning."""
+
+        stop_reasons = {"simplex_small": ("stopped", "stopped at a small simplex")}
+
+    res = optframe.minimize(_line(), method=Heir(m=2), seed=0, max_evals=10)
+    assert res.stop_reason == "simplex_small" and res.message == "the simplex became small: here"
+    assert Heir.declared_reason("swarm_collapsed").category == "converged"  # from Swarm, two levels up
+    assert Redefined.declared_reason("simplex_small").category == "stopped"
+    assert Simplex.declared_reason("simplex_small").category == "converged"  # the base keeps its own
+    with pytest.raises(ParameterError, match=r"Swarm returned unknown stop reason 'simplex_small'"):
+        Swarm.declared_reason("simplex_small")  # a base does not see its subclasses' reasons
+
+
+def test_a_class_may_not_give_a_builtin_another_category():
+    with pytest.raises(RegistryError, match=r"'budget' is already declared as 'stopped' by optframe; .*Odd declares"):
+
+        class Odd(Swarm):
+            stop_reasons = {"budget": ("failed", "?")}
+
+    with pytest.raises(ParameterError, match=r"Bad: stop reason 'x': category must be one of"):
+
+        class Bad(Swarm):
+            stop_reasons = {"x": ("finished", "?")}
 
 
 def test_stop_reason_categories_are_closed_and_consistent():
