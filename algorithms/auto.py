@@ -178,7 +178,6 @@ class Auto(CompositeStage[AutoParams]):
     searches away from the basins already searched.
     """
 
-    name = "auto"
     role = "global"
     stochastic = True
     needs_finite_bounds = True

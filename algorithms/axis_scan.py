@@ -8,7 +8,6 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 
 from optframe.algorithm import Algorithm, Outcome, Start, start_point
-from optframe.bounds import require_finite
 from optframe.evaluator import Evaluator
 from optframe.params import Params, param
 from optframe.result import Stopping
@@ -42,15 +41,12 @@ class AxisScan(Algorithm[AxisScanParams]):
     ``max_iter`` sweeps, or a sweep that lowers ``f`` by at most ``ftol * max(1, |f|)``.
     """
 
-    name = "axis_scan"
     role = "local"
     stochastic = False
-    needs_finite_bounds = True
+    needs_finite_bounds = True  # the chain refuses infinite bounds before the stage runs
 
     def run(self, evaluator: Evaluator, start: Start, rng: np.random.Generator, stopping: Stopping) -> Outcome:
         p = self.params
-        lower, upper = evaluator.lower, evaluator.upper
-        require_finite(lower, upper, self.name)
         n = evaluator.n
         x = start_point(evaluator, start)
         fx = evaluator(x) if start.values is None else float(np.min(start.values))

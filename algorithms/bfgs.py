@@ -28,5 +28,4 @@ class BFGS(LineSearchMethod[BFGSParams]):
     its sibling only in its update object.
     """
 
-    name = "bfgs"
     update = BFGS_UPDATE

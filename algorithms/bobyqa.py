@@ -13,6 +13,5 @@ class Bobyqa(BoxSizedStep, LnBobyqa):
     ``step`` sizes the first trust region to the box (a tenth of each range by default).
     """
 
-    name = "bobyqa"
     params_type = BoxStepParams
     params: BoxStepParams  # narrows LnBobyqa's parameters to this stage's own

@@ -65,7 +65,6 @@ class CCD(Algorithm[CCDParams]):
         Use ``problem.ccd_update`` when available.
     """
 
-    name = "ccd"
     role = "local"
     stochastic = False
     needs_finite_bounds = False

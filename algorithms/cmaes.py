@@ -119,7 +119,6 @@ class CMAES(Algorithm[CMAESParams]):
     equations, the bound rule and the termination rules.
     """
 
-    name = "cmaes"
     role = "global"
     stochastic = True
     population_param = "popsize"
@@ -312,5 +311,4 @@ class _Strategy:
         return Outcome(reason, message, np.vstack([self.best_x, X]), np.concatenate([[self.best_f], f]))
 
 
-#: The registered name (entry point ``cmaes``).
 __all__ = ["CMAES", "CMAESParams"]

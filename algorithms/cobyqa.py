@@ -36,7 +36,6 @@ class Cobyqa(ScipyAlgorithm[CobyqaParams]):
     ``stalled``.
     """
 
-    name = "cobyqa"
     role = "local"
     needs_finite_bounds = False
 

@@ -49,7 +49,6 @@ class DescentParams(Params):
 class Descent(CompositeStage[DescentParams]):
     """L-BFGS-B on forward differences, then BOBYQA from its best point unless its gradient vanished."""
 
-    name = "descent"
     role = "local"
     stochastic = False
     needs_finite_bounds = False

@@ -29,5 +29,4 @@ class DFP(LineSearchMethod[DFPParams]):
     its sibling only in its update object.
     """
 
-    name = "dfp"
     update = DFP_UPDATE

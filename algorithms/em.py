@@ -8,7 +8,6 @@ from typing import Literal
 import numpy as np
 
 from optframe.algorithm import Algorithm, Outcome, Start
-from optframe.bounds import require_finite
 from optframe.evaluator import Evaluator
 from optframe.params import Params, param
 from optframe.result import Stopping
@@ -118,16 +117,14 @@ class EM(Algorithm[EMParams]):
         Local-search trials per coordinate ``LSITER``.
     """
 
-    name = "em"
     population_param = "m"  # what a restart's ``grow`` multiplies (IPOP-style restarts)
     role = "global"
     stochastic = True
-    needs_finite_bounds = True
+    needs_finite_bounds = True  # the chain refuses infinite bounds before the stage runs
 
     def run(self, evaluator: Evaluator, start: Start, rng: np.random.Generator, stopping: Stopping) -> Outcome:
         p = self.params
         lower, upper = evaluator.lower, evaluator.upper
-        require_finite(lower, upper, self.name)
         n = evaluator.n
         m = population(n) if p.m == "auto" else p.m
         if p.max_iter == "auto":

@@ -66,7 +66,6 @@ class LevenbergMarquardt(Algorithm[LMParams]):
         Damping at which the run stalls.
     """
 
-    name = "lm"
     role = "local"
     stochastic = False
     needs_finite_bounds = False

@@ -82,7 +82,6 @@ class MDFP(Algorithm[MDFPParams]):
         Steps 1-17 as printed (no curvature skip, no projection).
     """
 
-    name = "mdfp"
     role = "local"
     stochastic = True
     needs_finite_bounds = False

@@ -16,6 +16,5 @@ class Newuoa(BoxSizedStep, LnNewuoa):
     ``step`` sizes the first trust region to the box (a tenth of each range by default).
     """
 
-    name = "newuoa"
     params_type = BoxStepParams
     params: BoxStepParams  # narrows LnNewuoa's parameters to this stage's own

@@ -29,7 +29,6 @@ class Powell(ScipyPowell):
     minimum along the axis of a separable function. ``maxeval`` caps the stage exactly.
     """
 
-    name = "powell"
     params_type = PowellParams
     params: PowellParams  # narrows ScipyPowell's parameters to this stage's own
 

@@ -25,7 +25,6 @@ class RandomSearch(Algorithm[RandomSearchParams]):
     iteration draws ``batch`` points uniformly in the box and evaluates them as one array.
     """
 
-    name = "random_search"
     role = "global"
 
     def run(self, evaluator: Evaluator, start: Start, rng: np.random.Generator, stopping: Stopping) -> Outcome:

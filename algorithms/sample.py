@@ -29,7 +29,6 @@ class SampleParams(Params):
 class Sample(Algorithm[SampleParams]):
     """One batch of uniform points in the box; hands them all on (with their values)."""
 
-    name = "sample"
     role = "global"
     needs_finite_bounds = True
 

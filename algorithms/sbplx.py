@@ -13,6 +13,5 @@ class Sbplx(BoxSizedStep, LnSbplx):
     ``step`` sizes the first simplex to the box (a tenth of each range by default).
     """
 
-    name = "sbplx"
     params_type = BoxStepParams
     params: BoxStepParams  # narrows LnSbplx's parameters to this stage's own

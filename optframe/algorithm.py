@@ -175,8 +175,8 @@ class Algorithm(Generic[P], metaclass=_AlgorithmMeta):
     """
 
     name: str = ""
-    #: The names the registry loaded this very class under (stamped by the registry; a subclass
-    #: does not inherit them: read through :meth:`default_name`).
+    #: The names the registry loaded this very class under (stamped by the registry; every
+    #: subclass starts with none of its own, so a stamp is never inherited).
     registered_names: ClassVar[tuple[str, ...]] = ()
     params_type: ClassVar[type[Params]] = Params
     role: ClassVar[str] = "global"
@@ -203,6 +203,7 @@ class Algorithm(Generic[P], metaclass=_AlgorithmMeta):
             derived = _generic_params(cls)
             if derived is not None:
                 cls.params_type = derived
+        cls.registered_names = ()  # stamped by the registry when it loads this class
         cls.declared_stop_reasons = class_stop_reasons(cls)  # keyed by the class: no global vocabulary
 
     def __init__(self, params: P | None = None, **kwargs: Any):
@@ -228,7 +229,7 @@ class Algorithm(Generic[P], metaclass=_AlgorithmMeta):
         declared ``name`` when it is one of them, else the first), else the declared ``name``,
         else the class name.
         """
-        stamped: tuple[str, ...] = cls.__dict__.get("registered_names", ())
+        stamped = cls.registered_names
         if cls.name in stamped or (not stamped and cls.name):
             return cls.name
         return stamped[0] if stamped else cls.__name__

@@ -43,15 +43,6 @@ class CallbackError(OptframeError, RuntimeError):
     """The user's callback raised; the message names the callback and the iteration."""
 
 
-class NonFiniteValueError(OptframeError, ValueError):
-    """An objective or gradient returned NaN or infinity."""
-
-    def __init__(self, message: str, x: np.ndarray | None = None, value: object = None):
-        super().__init__(message)
-        self.x = x
-        self.value = value
-
-
 class UnknownNameError(OptframeError, ValueError):
     """An algorithm, problem or parameter name that is not registered."""
 

@@ -209,10 +209,8 @@ class Registry:
                 f"duplicate {self.kind} name {name!r}: registered by {self._entries[name].source} and again by {source}"
             )
         self._entries[name] = Entry(name, obj, source)
-        if _is_algorithm_class(obj):  # stamp the name on the class itself (not inherited by subclasses)
-            stamped = obj.__dict__.get("registered_names", ())
-            if name not in stamped:
-                obj.registered_names = (*stamped, name)
+        if _is_algorithm_class(obj) and name not in obj.registered_names:  # stamp the name on the class
+            obj.registered_names = (*obj.registered_names, name)
 
     def _claimant(self, name: str) -> str:
         if name in self._entries:
@@ -232,7 +230,7 @@ def _is_algorithm_class(obj: Any) -> bool:
 def _unstamp(obj: Any, name: str) -> None:
     """Take ``name`` off the class's stamped names (it is no longer registered under it)."""
     if _is_algorithm_class(obj):
-        obj.registered_names = tuple(n for n in obj.__dict__.get("registered_names", ()) if n != name)
+        obj.registered_names = tuple(n for n in obj.registered_names if n != name)
 
 
 def _not_an_algorithm(obj: Any) -> str | None:

@@ -110,7 +110,9 @@ def test_every_peer_is_registered_under_its_documented_name():
     assert set(PEERS) == EXPECTED
     for family, prefix in ((scipy_plugins.FAMILY, "scipy"), (nlopt_plugins.FAMILY, "nlopt")):
         for key, cls in family.items():
-            assert cls.name == f"{prefix}:{key}" and algorithms.get(cls.name) is cls
+            name = f"{prefix}:{key}"
+            assert algorithms.get(name) is cls and cls().name == name  # the registry stamps the name it loads
+            assert cls.registered_names == (name,)
             assert cls.summary() and cls.role in ("global", "local")
             assert cls.params_type.describe()  # every parameter documented for `optframe list`
     assert algorithms.get("scipy:lbfgsb").role == "local" and algorithms.get("nlopt:ln_bobyqa").role == "local"

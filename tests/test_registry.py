@@ -211,6 +211,38 @@ def test_the_registered_name_wins_over_the_class_name(plugin_path):
         optframe.make_algorithm("pso2(corners=1)")
 
 
+def test_the_registry_stamps_the_names_it_loads_a_class_under():
+    class Plain(optframe.Algorithm):
+        """Registered at run time under two names."""
+
+        def run(self, evaluator, start, rng, stopping):
+            evaluator(evaluator.lower)
+            return optframe.Outcome("converged")
+
+    class Heir(Plain):
+        """Never registered."""
+
+    class Declared(Plain):
+        """Never registered, with a name of its own."""
+
+        name = "declared"
+
+    assert Plain().name == "Plain" and Declared().name == "declared"  # not loaded: its name, else its class name
+    optframe.register_algorithm("test-plain", Plain)
+    optframe.register_algorithm("test-plain-too", Plain)
+    try:
+        assert Plain.registered_names == ("test-plain", "test-plain-too")
+        assert Plain().name == "test-plain"  # built directly: the first name it was loaded under
+        assert optframe.make_algorithm("test-plain-too").stages[0].name == "test-plain-too"  # as looked up
+        assert Heir.registered_names == () and Heir().name == "Heir"  # a subclass does not inherit the stamp
+        algorithms.remove("test-plain")
+        assert Plain.registered_names == ("test-plain-too",) and Plain().name == "test-plain-too"
+    finally:
+        algorithms.remove("test-plain")
+        algorithms.remove("test-plain-too")
+    assert Plain.registered_names == () and Plain().name == "Plain"
+
+
 def test_the_deprecated_params_spelling_still_works():
     from optframe.params import Params, param
 

@@ -77,7 +77,6 @@ class CMAParams(Params):
 class CMA(Algorithm[CMAParams]):
     """CMA-ES (pycma), with optional IPOP or BIPOP restarts; one batch per generation."""
 
-    name = "cma"
     role = "global"
     stochastic = True
     requires: ClassVar[tuple[str, ...]] = ("cma",)
@@ -103,14 +102,12 @@ class BIPOPParams(CMAParams):
 class CMA_IPOP(CMA):
     """IPOP-CMA-ES (pycma): up to 9 restarts, the population doubled at each."""
 
-    name = "cma:ipop"
     params_type = IPOPParams
 
 
 class CMA_BIPOP(CMA):
     """BIPOP-CMA-ES (pycma's schedule, Hansen 2009): 9 large restarts and the small runs between."""
 
-    name = "cma:bipop"
     params_type = BIPOPParams
 
 

@@ -85,7 +85,6 @@ class DifferentialEvolution(ScipyAlgorithm[DEParams]):
     population-spread test) or ``max_iter``.
     """
 
-    name = "scipy:de"
     role = "global"
     stochastic = True
 
@@ -163,7 +162,6 @@ class DualAnnealing(ScipyAlgorithm[DualAnnealingParams]):
     Stops as ``max_iter``.
     """
 
-    name = "scipy:dual_annealing"
     role = "global"
     stochastic = True
 
@@ -225,7 +223,6 @@ class Shgo(ScipyAlgorithm[ShgoParams]):
     Stops as ``max_iter`` after its ``iters`` iterations.
     """
 
-    name = "scipy:shgo"
     role = "global"
 
     def _solve(self, obj: Projected, start: Start, rng: np.random.Generator, stopping: Stopping) -> Any:
@@ -280,7 +277,6 @@ class Direct(ScipyAlgorithm[DirectParams]):
     or ``xtol`` (the best rectangle became smaller than ``vol_tol``/``len_tol``).
     """
 
-    name = "scipy:direct"
     role = "global"
 
     def _solve(self, obj: Projected, start: Start, rng: np.random.Generator, stopping: Stopping) -> Any:
@@ -328,7 +324,6 @@ class Basinhopping(ScipyAlgorithm[BasinhoppingParams]):
     Stops as ``max_iter`` or, with ``niter_success``, ``stalled``.
     """
 
-    name = "scipy:basinhopping"
     role = "global"
     stochastic = True
     needs_finite_bounds = False

@@ -97,7 +97,6 @@ class Lbfgsb(ScipyLocal[LbfgsbParams]):
     Stops as ``gtol``, ``ftol``, ``max_iter`` or ``stalled`` (an abnormal line search).
     """
 
-    name = "scipy:lbfgsb"
     method = "L-BFGS-B"
     uses_gradient = True
 
@@ -132,7 +131,6 @@ class Slsqp(ScipyLocal[SlsqpParams]):
     Stops as ``ftol``, ``max_iter`` or ``stalled`` (any of SLSQP's failure modes).
     """
 
-    name = "scipy:slsqp"
     method = "SLSQP"
     uses_gradient = True
 
@@ -156,7 +154,6 @@ class Powell(ScipyLocal[PowellParams]):
     Stops as ``converged`` (its ``xtol``/``ftol`` test), ``max_iter`` or ``stalled``.
     """
 
-    name = "scipy:powell"
     method = "Powell"
 
     def _options(self, obj: Projected, stopping: Stopping) -> dict[str, Any]:
@@ -182,7 +179,6 @@ class NelderMead(ScipyLocal[NelderMeadParams]):
     Stops as ``converged`` (both ``xatol`` and ``fatol`` met) or ``max_iter``.
     """
 
-    name = "scipy:nelder_mead"
     method = "Nelder-Mead"
 
     def _options(self, obj: Projected, stopping: Stopping) -> dict[str, Any]:
@@ -210,7 +206,6 @@ class TrustConstr(ScipyLocal[TrustConstrParams]):
     box is evaluated at its projection. Stops as ``gtol``, ``xtol`` or ``max_iter``.
     """
 
-    name = "scipy:trust_constr"
     method = "trust-constr"
     uses_gradient = True
 
