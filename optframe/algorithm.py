@@ -148,10 +148,9 @@ class Algorithm(Generic[P], metaclass=_AlgorithmMeta):
     its own ``stop_reasons`` (name -> ``(category, meaning)``, category ``"converged"``,
     ``"stopped"`` or ``"failed"``; keyed by the class and inherited by its subclasses, so
     another plugin may give the same word another meaning) and implements :meth:`run`. It may
-    return those and the built-ins (:data:`optframe.result.STOP_REASONS`), nothing else. It never
-    counts evaluations
-    itself: it asks the evaluator, which counts, enforces the budget and keeps the best point.
-    It marks each iteration with ``evaluator.iteration()``.
+    return those and the built-ins (:data:`optframe.result.STOP_REASONS`), nothing else. It
+    never counts evaluations itself: it asks the evaluator, which counts, enforces the budget
+    and keeps the best point. It marks each iteration with ``evaluator.iteration()``.
 
     ``name`` is optional: an instance built from the registry is named by the name it was looked
     up by (so ``Result.method`` is a spec that runs again). The registry stamps every name it
