@@ -35,9 +35,11 @@ from typing import Any
 import numpy as np
 
 from .algorithm import Algorithm
-from .chain import Chain, as_chain
+from .assemble import as_chain
 from .problem import FunctionProblem, Problem
+from .registry import make_problem
 from .result import STOP_REASONS, Result, Stopping
+from .stages import Chain
 
 __all__ = [
     "ALGORITHM_CHECKS",
@@ -114,6 +116,19 @@ def _chain(method: Method) -> Chain:
     if isinstance(method, type) and issubclass(method, Algorithm):
         return Chain([method()])
     return as_chain(method)
+
+
+def _declared(chain: Chain, reason: str) -> bool:
+    """Whether ``reason`` is global or declared by the class of a stage of ``chain`` (or of the
+    body of a composite stage such as a restart): the classes a run's last reason may come from.
+    """
+    if reason in STOP_REASONS:
+        return True
+    for stage in chain.stages:
+        body = getattr(stage, "body", None)
+        if reason in type(stage).declared_stop_reasons or (isinstance(body, Chain) and _declared(body, reason)):
+            return True
+    return False
 
 
 def _run(
@@ -208,7 +223,7 @@ def check_result_fields(method: Method) -> None:
     """
     result, _ = _run(method, seed=7)
     who = result.method
-    _check(result.stop_reason in STOP_REASONS, f"{who}: undeclared stop reason {result.stop_reason!r}")
+    _check(_declared(_chain(method), result.stop_reason), f"{who}: undeclared stop reason {result.stop_reason!r}")
     _check(bool(result.message), f"{who}: empty message")
     _check(result.time >= 0, f"{who}: negative time")
     _check(result.trace.ndim == 2 and result.trace.shape[1] == 2, f"{who}: trace shape {result.trace.shape}")
@@ -241,8 +256,6 @@ def check_algorithm(method: Method) -> None:
 # --------------------------------------------------------------------- problem checks
 def _problem(problem: Problem | str) -> Problem:
     if isinstance(problem, str):
-        from .registry import make_problem
-
         return make_problem(problem)
     return problem
 
