@@ -135,12 +135,6 @@ class Study:
         """Effective stopping rules: the algorithm's override beats the problem's, which beats the study's."""
         return {**self.stopping, **problem.stopping, **algorithm.stopping}
 
-    def runs(self) -> list[Any]:
-        """Every run of the study as a picklable :class:`~optframe.studies.runner.RunTask`."""
-        from .runner import expand
-
-        return expand(self)
-
 
 @dataclass(frozen=True)
 class Suite:

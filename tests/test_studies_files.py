@@ -45,7 +45,7 @@ def test_a_valid_study_loads_with_its_runs(tmp_path):
         "random_search(batch=50)",
     ]
     assert study.algorithms[1].tags == {"b": 5}
-    assert study.n_runs == 3 * 2 * 2 == len(study.runs())
+    assert study.n_runs == 3 * 2 * 2 == len(expand(study))
     assert study.targets == (0.1, 0.01)
     assert study.f_stars == {"sphere2": 0.0, "sphere3": 0.0}
     assert str(study.default_store) == "results/tiny.sqlite"
