@@ -16,14 +16,18 @@ the other robots, the configuration with every joint at 30 % of its sampling ran
 from __future__ import annotations
 
 import functools
+import inspect
 import os
+from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
 from .arm import Arm, Joint, SerialChain, wrap_angle
 from .catalog import get_robot, list_robots, robot_names
-from .objective import TOL_POS, TOL_ROT, IKProblem, OrientationMode, PoseError, PositionMode
+from .objective import TOL_POS, TOL_ROT, IKProblem, PoseError
+from .options import PROBLEM_OPTIONS, IKOptions
 from .solve import IKBatchResult, IKResult, IKSolution, IKSolver, solve_ik, solve_ik_batch
 from .targets import RotationError, RotationProjectionWarning, Target, make_target
 
@@ -39,110 +43,82 @@ def default_joints(arm: Arm) -> np.ndarray:
     return lo + 0.3 * (hi - lo)
 
 
-def _problem(
-    arm: Arm,
-    joints: Any = None,
-    pose: Any = None,
-    xyz: Any = None,
-    rot: Any = None,
-    quat: Any = None,
-    release_limits: bool = False,
-    position: PositionMode = "squared",
-    orientation: OrientationMode = "paper",
-    w_rot: float = 1.0,
-    tol_pos: float = TOL_POS,
-    tol_rot: float = TOL_ROT,
-    position_only: bool = False,
-) -> IKProblem:
-    if joints is None and pose is None and xyz is None:
-        joints = default_joints(arm)
-    target = make_target(pose, position=xyz, rotation=rot, quaternion=quat, joints=joints, arm=arm)
-    return IKProblem(
-        arm,
-        target,
-        position=position,
-        orientation=orientation,
-        w_rot=w_rot,
-        release_limits=release_limits,
-        tol_pos=tol_pos,
-        tol_rot=tol_rot,
-        position_only=position_only,
+#: The ``ik:`` family's defaults: :class:`IKOptions`', with the paper's orientation term (Eq. 2)
+#: where ``solve_ik`` uses "frame".
+FAMILY_OPTIONS = IKOptions(orientation="paper")
+
+#: The target keywords of an ``ik:`` spec (see the module docstring).
+TARGET_KEYWORDS = ("joints", "pose", "xyz", "rot", "quat")
+
+
+class ProblemFactory:
+    """A factory of the ``ik:`` family: an arm from its own keywords, a target from
+    :data:`TARGET_KEYWORDS` and the objective from :data:`~.options.PROBLEM_OPTIONS` (keyword-only,
+    defaults :data:`FAMILY_OPTIONS`). Its signature, which the registry binds a spec to and
+    ``optframe list problems`` shows, is built from those, so the defaults live in one place.
+
+    Parameters
+    ----------
+    make_arm : callable
+        The arm from the factory's own keywords.
+    arm_keywords : dict
+        Those keywords and their defaults (:data:`REQUIRED` for none).
+    name, doc : str
+        The factory's ``__name__`` and ``__doc__``.
+    """
+
+    def __init__(self, make_arm: Callable[..., Arm], arm_keywords: dict[str, Any], name: str, doc: str) -> None:
+        self._make_arm = make_arm
+        self._arm_keywords = tuple(arm_keywords)
+        self.__name__ = name
+        self.__doc__ = doc
+        leading = arm_keywords | dict.fromkeys(TARGET_KEYWORDS)
+        self.__signature__ = inspect.Signature(
+            [inspect.Parameter(k, _POSITIONAL, default=v) for k, v in leading.items()]
+            + [inspect.Parameter(k, _KEYWORD, default=getattr(FAMILY_OPTIONS, k)) for k in PROBLEM_OPTIONS]
+        )
+
+    def __call__(self, *args: Any, **kwargs: Any) -> IKProblem:
+        """The problem of a spec's arguments (a bad keyword is named, as for a function)."""
+        values = self.__signature__.bind(*args, **kwargs)
+        values.apply_defaults()
+        given = values.arguments
+        arm = self._make_arm(**{k: given[k] for k in self._arm_keywords})
+        joints, pose, xyz, rot, quat = (given[k] for k in TARGET_KEYWORDS)
+        if joints is None and pose is None and xyz is None:
+            joints = default_joints(arm)
+        target = make_target(pose, position=xyz, rotation=rot, quaternion=quat, joints=joints, arm=arm)
+        return replace(FAMILY_OPTIONS, **{k: given[k] for k in PROBLEM_OPTIONS}).problem(arm, target)
+
+    def __repr__(self) -> str:
+        return f"<ik problem factory {self.__name__}{self.__signature__}>"
+
+
+#: An arm keyword without a default (``ik:urdf``'s ``file``).
+REQUIRED = inspect.Parameter.empty
+_POSITIONAL, _KEYWORD = inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY
+
+
+def _factory(robot: str) -> ProblemFactory:
+    return ProblemFactory(
+        lambda: get_robot(robot), {}, f"ik_{robot}", f"IK problem of the catalog robot {robot!r} (see optframe.ik)."
     )
 
 
-def _factory(robot: str):
-    def make(
-        joints: Any = None,
-        pose: Any = None,
-        xyz: Any = None,
-        rot: Any = None,
-        quat: Any = None,
-        release_limits: bool = False,
-        position: PositionMode = "squared",
-        orientation: OrientationMode = "paper",
-        w_rot: float = 1.0,
-        tol_pos: float = TOL_POS,
-        tol_rot: float = TOL_ROT,
-        position_only: bool = False,
-    ) -> IKProblem:
-        return _problem(
-            get_robot(robot),
-            joints,
-            pose,
-            xyz,
-            rot,
-            quat,
-            release_limits,
-            position,
-            orientation,
-            w_rot,
-            tol_pos,
-            tol_rot,
-            position_only,
-        )
-
-    make.__name__ = f"ik_{robot}"
-    make.__doc__ = f"IK problem of the catalog robot {robot!r} (see optframe.ik)."
-    return make
+def _chain_arm(file: str, tip: str | None, base: str | None, continuous_limits: Any) -> Arm:
+    return urdf_arm(file, base, tip, None if continuous_limits is None else tuple(continuous_limits))
 
 
-def ik_urdf(
-    file: str,
-    tip: str | None = None,
-    base: str | None = None,
-    continuous_limits: Any = None,
-    joints: Any = None,
-    pose: Any = None,
-    xyz: Any = None,
-    rot: Any = None,
-    quat: Any = None,
-    release_limits: bool = False,
-    position: PositionMode = "squared",
-    orientation: OrientationMode = "paper",
-    w_rot: float = 1.0,
-    tol_pos: float = TOL_POS,
-    tol_rot: float = TOL_ROT,
-    position_only: bool = False,
-) -> IKProblem:
+#: ``ik:urdf(file=..., tip=..., base=...)``.
+ik_urdf = ProblemFactory(
+    _chain_arm,
+    {"file": REQUIRED, "tip": None, "base": None, "continuous_limits": None},
+    "ik_urdf",
     """IK problem of the chain ``base`` -> ``tip`` of a URDF file (``ik:urdf(file=..., tip=...)``;
     a relative path is taken from the working directory). The target options are those of
     ``ik:<robot>``; without one, the configuration 30 % into each joint's sampling range.
-    """
-    return _problem(
-        urdf_arm(file, base, tip, None if continuous_limits is None else tuple(continuous_limits)),
-        joints,
-        pose,
-        xyz,
-        rot,
-        quat,
-        release_limits,
-        position,
-        orientation,
-        w_rot,
-        tol_pos,
-        tol_rot,
-        position_only,
-    )
+    """,
+)
 
 
 def urdf_arm(file: str, base: str | None = None, tip: str | None = None, continuous_limits: Any = None) -> Arm:
@@ -166,6 +142,7 @@ __all__ = [
     "Arm",
     "FAMILY",
     "IKBatchResult",
+    "IKOptions",
     "IKProblem",
     "IKResult",
     "IKSolution",

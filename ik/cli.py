@@ -26,8 +26,8 @@ from typing import Any
 import numpy as np
 
 from .catalog import get_robot, list_robots
-from .objective import TOL_POS, TOL_ROT
-from .solve import DEFAULT_METHOD, IKResult, solve_ik
+from .options import DEFAULT_OPTIONS, IKOptions
+from .solve import IKResult, solve_ik
 from .targets import make_target
 
 
@@ -70,22 +70,29 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--from-joints", type=float, nargs="+", metavar="T", help="target = FK of these joint values")
     p.add_argument("--radians", action="store_true", help="--from-joints values are radians (default degrees)")
     p.add_argument("--all", action="store_true", help="find all distinct solutions")
-    p.add_argument(
-        "--method", default=DEFAULT_METHOD, help=f"'{DEFAULT_METHOD}' (default) or an optframe spec, e.g. 'em>lm'"
-    )
+    method = DEFAULT_OPTIONS.method
+    p.add_argument("--method", default=method, help=f"'{method}' (default) or an optframe spec, e.g. 'em>lm'")
     p.add_argument("--release-limits", action="store_true", help="ignore revolute joint limits")
     p.add_argument("--seed", type=int, default=None, help="random seed (default: fresh entropy)")
-    p.add_argument("--restarts", type=int, default=None, help="starts (auto) or chain runs (other methods)")
-    p.add_argument("--tol-pos", type=float, default=TOL_POS, help=f"position tolerance in m (default {TOL_POS:g})")
-    p.add_argument("--tol-rot", type=float, default=TOL_ROT, help=f"orientation tolerance in rad (default {TOL_ROT:g})")
+    add_option_arguments(p)
+    p.add_argument("--plot", metavar="FILE.png", help="draw the arm in each solution (matplotlib)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+
+
+def add_option_arguments(p: argparse.ArgumentParser) -> None:
+    """The numeric and objective options, with :class:`IKOptions`' defaults."""
+    tol_pos, tol_rot = DEFAULT_OPTIONS.tol_pos, DEFAULT_OPTIONS.tol_rot
+    p.add_argument(
+        "--restarts", type=int, default=DEFAULT_OPTIONS.restarts, help="starts (auto) or chain runs (other methods)"
+    )
+    p.add_argument("--tol-pos", type=float, default=tol_pos, help=f"position tolerance in m (default {tol_pos:g})")
+    p.add_argument("--tol-rot", type=float, default=tol_rot, help=f"orientation tolerance in rad (default {tol_rot:g})")
     p.add_argument(
         "--orientation",
         choices=["frame", "paper"],
-        default="frame",
+        default=DEFAULT_OPTIONS.orientation,
         help="orientation term of the objective for non-default methods",
     )
-    p.add_argument("--plot", metavar="FILE.png", help="draw the arm in each solution (matplotlib)")
-    p.add_argument("--json", action="store_true", help="print the result as JSON")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -97,19 +104,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         _check_plot_path(args.plot)
     target = _target(args, arm)
-    result = solve_ik(
-        arm,
-        target,
-        method=args.method,
-        seed=args.seed,
-        tol_pos=args.tol_pos,
-        tol_rot=args.tol_rot,
-        restarts=args.restarts,
-        all_solutions=args.all,
-        release_limits=args.release_limits,
-        orientation=args.orientation,
-        position_only=args.position_only,
-    )
+    result = solve_ik(arm, target, seed=args.seed, options=options_of(args))
     assert isinstance(result, IKResult)  # (one Target in, one result out)
     print(json.dumps(result_to_dict(result), indent=1) if args.json else result)
     if args.plot:
@@ -119,6 +114,20 @@ def run(args: argparse.Namespace) -> int:
         if not args.json:
             print(f"plot written to {args.plot}")
     return 0 if result.success else 1
+
+
+def options_of(args: argparse.Namespace) -> IKOptions:
+    """The :class:`IKOptions` of the command line (checked: a bad value is named)."""
+    return IKOptions(
+        method=args.method,
+        tol_pos=args.tol_pos,
+        tol_rot=args.tol_rot,
+        restarts=args.restarts,
+        all_solutions=args.all,
+        release_limits=args.release_limits,
+        orientation=args.orientation,
+        position_only=args.position_only,
+    )
 
 
 def _check_plot_path(path: str) -> None:

@@ -38,7 +38,7 @@ from optframe.problem import Problem
 
 from .arm import Arm, cross, geometric_jacobian, wrap_angle
 from .catalog import get_robot
-from .solve_result import check_tolerance, within_arm_limits
+from .solve_result import check_objective, check_tolerance, within_arm_limits
 from .targets import Target, as_target, rotation_angle
 
 #: Default tolerances of the judge: position error (m) and orientation angle (rad).
@@ -103,16 +103,7 @@ class IKProblem(Problem):
         name: str | None = None,
     ):
         arm = get_robot(arm)
-        if position_only:
-            if w_rot not in (0.0, 1.0):
-                raise ValueError(f"position_only=True has no orientation term: w_rot={w_rot!r} would be ignored")
-            w_rot, tol_rot = 0.0, math.inf
-        if position not in ("squared", "norm"):
-            raise ValueError(f"position must be 'squared' or 'norm', got {position!r}")
-        if orientation not in ("paper", "frame"):
-            raise ValueError(f"orientation must be 'paper' or 'frame', got {orientation!r}")
-        if not (w_rot >= 0 and math.isfinite(w_rot)):
-            raise ValueError(f"w_rot must be a finite non-negative weight, got {w_rot!r}")
+        w_rot = check_objective(position, orientation, w_rot, position_only)
         self.arm = arm
         self.target = as_target(target, arm)
         self.position_mode = position

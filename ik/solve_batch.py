@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import time
 from typing import Any
 
@@ -12,15 +11,9 @@ from optframe.seeding import SeedLike
 
 from .arm import Arm
 from .catalog import get_robot
-from .objective import TOL_POS, TOL_ROT
-from .solve_result import (
-    DEFAULT_STARTS,
-    IKBatchResult,
-    check_count,
-    check_targets,
-    check_tolerance,
-)
-from .solver import _solver, canonical
+from .options import DEFAULT_OPTIONS, IKOptions, resolve_options
+from .solve_result import IKBatchResult, check_targets
+from .solver import IKSolver, canonical
 from .targets import rotation_angle
 
 
@@ -29,11 +22,12 @@ def solve_ik_batch(
     targets: Any,
     *,
     seed: SeedLike = None,
-    tol_pos: float = TOL_POS,
-    tol_rot: float = TOL_ROT,
-    restarts: int | None = None,
-    release_limits: bool = False,
-    position_only: bool = False,
+    tol_pos: float = DEFAULT_OPTIONS.tol_pos,
+    tol_rot: float = DEFAULT_OPTIONS.tol_rot,
+    restarts: int | None = DEFAULT_OPTIONS.restarts,
+    release_limits: bool = DEFAULT_OPTIONS.release_limits,
+    position_only: bool = DEFAULT_OPTIONS.position_only,
+    options: IKOptions | None = None,
 ) -> IKBatchResult:
     """Solve many targets in one call, on all cores, one solution each.
 
@@ -49,7 +43,10 @@ def solve_ik_batch(
         Exact rigid transforms (rounded rotations: project each with ``make_target``).
     seed : int, SeedSequence or Generator, optional
     tol_pos, tol_rot, restarts, release_limits, position_only
-        As for :func:`solve_ik` (``restarts``: starts allowed to each target).
+        As for :func:`solve_ik`, fields of :class:`IKOptions` (``restarts``: starts allowed to each target).
+    options : IKOptions, optional
+        The options in one object (the keywords above then keep their defaults): method ``"auto"``, without
+        ``all_solutions`` or ``max_time``; the options of other methods are not used.
 
     Returns
     -------
@@ -57,23 +54,25 @@ def solve_ik_batch(
     """
     t0 = time.perf_counter()
     arm = get_robot(arm)
-    tol_pos = check_tolerance("tol_pos", tol_pos, "m")
-    tol_rot = math.inf if position_only else check_tolerance("tol_rot", tol_rot, "rad", upper=math.pi)
-    restarts = DEFAULT_STARTS if restarts is None else check_count("restarts", restarts)
-    T = check_targets(targets)
-    solver = _solver(
-        arm,
-        release_limits=release_limits,
-        tol_pos=tol_pos,
-        tol_rot=tol_rot,
-        restarts=restarts,
-        position_only=position_only,
+    keywords = dict(
+        tol_pos=tol_pos, tol_rot=tol_rot, restarts=restarts, release_limits=release_limits, position_only=position_only
     )
+    options = resolve_options(options, keywords)
+    options.check_many_targets()
+    T = check_targets(targets)
+    solver = options.solver(arm)
     if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
         seed = np.random.SeedSequence(int(seed))  # one word per target, not the single-solve shortcut
     Q, errs, stats = solver.engine.solve_many(
-        T, seed, tol_pos=solver.tol_pos, tol_rot=solver.tol_rot, max_starts=restarts
+        T, seed, tol_pos=solver.tol_pos, tol_rot=solver.tol_rot, max_starts=solver.restarts
     )
+    return _batch_result(arm, solver, T, Q, errs, stats, t0)
+
+
+def _batch_result(
+    arm: Arm, solver: IKSolver, T: np.ndarray, Q: np.ndarray, errs: np.ndarray, stats: np.ndarray, t0: float
+) -> IKBatchResult:
+    """The batch's rows: canonical angles, the true errors, the limits and success per target."""
     if solver._wide:
         Q = canonical(arm, Q, solver.lower, solver.upper)
     pos, rot = _errors(arm, T, Q, errs)

@@ -133,6 +133,23 @@ def check_count(name: str, value: Any, upper: int = MAX_RESTARTS) -> int:
     return int(value)
 
 
+def check_objective(position: Any, orientation: Any, w_rot: Any, position_only: bool) -> float:
+    """The weight of the orientation term (0 for position-only IK) after checking the terms of
+    the objective (see :class:`~optframe.ik.objective.IKProblem`), or a one-line error naming the value.
+    """
+    if position_only:
+        if w_rot not in (0.0, 1.0):
+            raise ValueError(f"position_only=True has no orientation term: w_rot={w_rot!r} would be ignored")
+        w_rot = 0.0
+    if position not in ("squared", "norm"):
+        raise ValueError(f"position must be 'squared' or 'norm', got {position!r}")
+    if orientation not in ("paper", "frame"):
+        raise ValueError(f"orientation must be 'paper' or 'frame', got {orientation!r}")
+    if not (w_rot >= 0 and math.isfinite(w_rot)):
+        raise ValueError(f"w_rot must be a finite non-negative weight, got {w_rot!r}")
+    return float(w_rot)
+
+
 def check_finite_solutions(arm: Arm, position_only: bool) -> None:
     """Refuse an all-solutions search where the solutions are a continuum: an arm with more
     joints than the task has dimensions (6 for a pose, 3 for a position) reaches a reachable
