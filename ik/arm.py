@@ -29,6 +29,7 @@ import numpy as np
 from optframe.errors import ShapeError
 
 from .serial_chain import TWO_PI, Joint, SerialChain, _as_transform, cross, dh_chain, geometric_jacobian, wrap_angle
+from .urdf import arm_to_urdf, chain_from_urdf
 
 if TYPE_CHECKING:
     from os import PathLike
@@ -149,19 +150,46 @@ class Arm:
 
     @classmethod
     def from_urdf(
-        cls, urdf: str | PathLike[str], base_link: str | None = None, tip_link: str | None = None, **kw: Any
+        cls,
+        urdf: str | PathLike[str],
+        base_link: str | None = None,
+        tip_link: str | None = None,
+        *,
+        continuous_limits: Sequence[float] | None = None,
+        base: Any = None,
+        tool: Any = None,
+        name: str | None = None,
     ) -> Arm:
-        """An arm from a URDF file or string: the chain from ``base_link`` (default: the
-        root) to ``tip_link`` (default: the only leaf). See :func:`.urdf.arm_from_urdf`.
-        """
-        from .urdf import arm_from_urdf  # yourdfpy is optional: imported on use
+        """An arm from a URDF file path or XML string (parsed by yourdfpy, see :mod:`.urdf`).
 
-        return arm_from_urdf(urdf, base_link=base_link, tip_link=tip_link, **kw)
+        Parameters
+        ----------
+        urdf : str or path-like
+            A file path, or the XML text itself (a string starting with ``<``).
+        base_link, tip_link : str, optional
+            The chain's ends. Default: the root link, and the only leaf below the base (an error
+            names the leaves when there are several).
+        continuous_limits : (lo, hi), optional
+            Limits (rad) for ``continuous`` joints; default none (periodic, see :mod:`.urdf`).
+        base, tool : (4, 4) array_like, optional
+            Extra transforms before the base link and after the tip link.
+        name : str, optional
+            Default: the robot's name in the URDF.
+        """
+        chain, robot, base_name, tip_name, label = chain_from_urdf(
+            urdf, base_link, tip_link, continuous_limits=continuous_limits
+        )
+        return cls.from_chain(
+            chain,
+            convention="urdf",
+            base=base,
+            tool=tool,
+            name=name or robot,
+            source=f"{label}: chain {base_name} -> {tip_name}",
+        )
 
     def to_urdf(self, name: str | None = None) -> str:
         """The arm as a URDF description (see :func:`.urdf.arm_to_urdf`)."""
-        from .urdf import arm_to_urdf
-
         return arm_to_urdf(self, name=name)
 
     # ----------------------------------------------------------------- construction

@@ -1,5 +1,6 @@
-"""Serial arms from URDF: the chain from a base link to a tip link, on the general form of
-:mod:`.arm`.
+"""Serial chains from URDF (the chain from a base link to a tip link, on the general form of
+:mod:`.serial_chain`; :meth:`.arm.Arm.from_urdf` makes it an arm) and arms written as URDF.
+This module needs only the general form: :mod:`.arm` imports it, not the other way round.
 
 The description is parsed by `yourdfpy <https://github.com/clemense/yourdfpy>`_ (the optional
 extra ``optframe[urdf]``): a maintained, pure-Python URDF model that reads a file or a string
@@ -32,13 +33,16 @@ import io
 import math
 import os
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from optframe.errors import OptframeError, suggest
 
-from .arm import Arm, SerialChain
+from .serial_chain import SerialChain
+
+if TYPE_CHECKING:  # (arm_to_urdf reads an Arm's attributes: arm.py imports this module)
+    from .arm import Arm
 
 #: The joint kinds a serial chain takes, and what each becomes.
 MOVING = {"revolute", "continuous", "prismatic"}
@@ -190,40 +194,35 @@ def chain_from_urdf(
             raise URDFError(f"continuous_limits must be two finite values lo < hi, got {list(continuous_limits)}")
     parents = _parents(robot, label)
     base, tip = _choose_links(robot, parents, base_link, tip_link, label)
+    chain = _general_form(_path(robot, parents, base, tip, label), continuous_limits, label)
+    if chain is None:
+        raise URDFError(f"{label}: no moving joint between base link {base!r} and tip link {tip!r}")
+    return chain, robot.name or "urdf", base, tip, label
+
+
+def _general_form(path: list[Any], continuous_limits: Sequence[float] | None, label: str) -> SerialChain | None:
+    """The :class:`SerialChain` of the joints of a path (fixed joints folded into the moving
+    joints' ``F``), or None when no joint moves.
+    """
     fixed, axes, revolute, lower, upper, names = [], [], [], [], [], []
     pending = np.eye(4)  # fixed transforms since the last moving joint
-    for joint in _path(robot, parents, base, tip, label):
-        kind = joint.type
-        if joint.mimic is not None:
-            raise URDFError(
-                f"{label}: joint {joint.name!r} mimics {joint.mimic.joint!r}: coupled joints are not "
-                "supported (make it fixed, or a joint of its own)"
-            )
-        origin = np.eye(4) if joint.origin is None else np.asarray(joint.origin, dtype=float)
-        if kind == "fixed":
+    for joint in path:
+        origin = _joint_origin(joint, label)
+        if joint.type == "fixed":
             pending = pending @ origin
             continue
-        if kind not in MOVING:
-            raise URDFError(
-                f"{label}: joint {joint.name!r} is {kind}: a serial chain takes revolute, continuous, "
-                "prismatic and fixed joints"
-            )
-        axis = np.array([1.0, 0.0, 0.0] if joint.axis is None else joint.axis, dtype=float)
-        norm = float(np.linalg.norm(axis))
-        if not (norm > 1e-12 and math.isfinite(norm)):
-            raise URDFError(f"{label}: joint {joint.name!r} has the axis {axis.tolist()} (not a direction)")
-        lo, hi = _limits(joint, kind, continuous_limits, label)
+        axes.append(_unit_axis(joint, label))
+        lo, hi = _limits(joint, joint.type, continuous_limits, label)
         fixed.append(pending @ origin)
         pending = np.eye(4)
-        axes.append(axis / norm)
-        revolute.append(kind != "prismatic")
+        revolute.append(joint.type != "prismatic")
         lower.append(lo)
         upper.append(hi)
         names.append(joint.name)
     if not names:
-        raise URDFError(f"{label}: no moving joint between base link {base!r} and tip link {tip!r}")
+        return None
     fixed.append(pending)
-    chain = SerialChain(
+    return SerialChain(
         fixed=np.array(fixed),
         axis=np.array(axes),
         revolute=np.array(revolute, dtype=bool),
@@ -231,46 +230,33 @@ def chain_from_urdf(
         upper=np.array(upper),
         names=tuple(names),
     )
-    return chain, robot.name or "urdf", base, tip, label
 
 
-def arm_from_urdf(
-    urdf: Any,
-    base_link: str | None = None,
-    tip_link: str | None = None,
-    *,
-    continuous_limits: Sequence[float] | None = None,
-    base: Any = None,
-    tool: Any = None,
-    name: str | None = None,
-) -> Arm:
-    """An :class:`~optframe.ik.arm.Arm` from a URDF file path or XML string.
-
-    Parameters
-    ----------
-    urdf : str or path-like
-        A file path, or the XML text itself (a string starting with ``<``).
-    base_link, tip_link : str, optional
-        The chain's ends. Default: the root link, and the only leaf below the base (an error
-        names the leaves when there are several).
-    continuous_limits : (lo, hi), optional
-        Limits (rad) for ``continuous`` joints; default none (periodic, see the module docstring).
-    base, tool : (4, 4) array_like, optional
-        Extra transforms before the base link and after the tip link.
-    name : str, optional
-        Default: the robot's name in the URDF.
+def _joint_origin(joint: Any, label: str) -> np.ndarray:
+    """A joint's origin transform, after refusing what a serial chain cannot take (a coupled
+    or a multi-variable joint).
     """
-    chain, robot, base_name, tip_name, label = chain_from_urdf(
-        urdf, base_link, tip_link, continuous_limits=continuous_limits
-    )
-    return Arm.from_chain(
-        chain,
-        convention="urdf",
-        base=base,
-        tool=tool,
-        name=name or robot,
-        source=f"{label}: chain {base_name} -> {tip_name}",
-    )
+    if joint.mimic is not None:
+        raise URDFError(
+            f"{label}: joint {joint.name!r} mimics {joint.mimic.joint!r}: coupled joints are not "
+            "supported (make it fixed, or a joint of its own)"
+        )
+    origin = np.eye(4) if joint.origin is None else np.asarray(joint.origin, dtype=float)
+    if joint.type != "fixed" and joint.type not in MOVING:
+        raise URDFError(
+            f"{label}: joint {joint.name!r} is {joint.type}: a serial chain takes revolute, continuous, "
+            "prismatic and fixed joints"
+        )
+    return origin
+
+
+def _unit_axis(joint: Any, label: str) -> np.ndarray:
+    """A moving joint's axis, normalised (URDF's default ``1 0 0``)."""
+    axis = np.array([1.0, 0.0, 0.0] if joint.axis is None else joint.axis, dtype=float)
+    norm = float(np.linalg.norm(axis))
+    if not (norm > 1e-12 and math.isfinite(norm)):
+        raise URDFError(f"{label}: joint {joint.name!r} has the axis {axis.tolist()} (not a direction)")
+    return axis / norm
 
 
 # ----------------------------------------------------------------- writing
