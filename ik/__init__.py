@@ -40,7 +40,8 @@ def default_joints(arm: Arm) -> np.ndarray:
     if arm.name in PAPER_JOINTS_DEG:
         return np.radians(PAPER_JOINTS_DEG[arm.name])
     lo, hi = arm.sample_box()
-    return lo + 0.3 * (hi - lo)
+    out: np.ndarray = lo + 0.3 * (hi - lo)
+    return out
 
 
 #: The ``ik:`` family's defaults: :class:`IKOptions`', with the paper's orientation term (Eq. 2)

@@ -65,4 +65,5 @@ def analytic_solutions(arm: Arm, T: np.ndarray) -> np.ndarray:
     sol = bot.IK(np.ascontiguousarray(Tdh))
     Q = np.array(sol.Q, dtype=float).reshape(-1, arm.n)
     Q = Q[np.isfinite(Q).all(axis=1)] - offsets
-    return np.mod(Q + math.pi, 2 * math.pi) - math.pi
+    out: np.ndarray = np.mod(Q + math.pi, 2 * math.pi) - math.pi
+    return out

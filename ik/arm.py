@@ -275,7 +275,7 @@ class Arm:
         """
         QT = Q.T
         theta = QT * self.revolute[:, None] + self._theta0 if self._pri_idx.size else QT + self._theta0
-        A = np.cos(theta)[..., None, None] * self._Mc + np.sin(theta)[..., None, None] * self._Ms + self._M1
+        A: np.ndarray = np.cos(theta)[..., None, None] * self._Mc + np.sin(theta)[..., None, None] * self._Ms + self._M1
         if self._pri_idx.size:
             A += (QT * self.prismatic[:, None] + self._d0)[..., None, None] * self._Md
         return A
@@ -292,7 +292,8 @@ class Arm:
         return F
 
     def _end(self, F: np.ndarray) -> np.ndarray:
-        return F[-1] @ self._end_T if self._has_end else F[-1]
+        out: np.ndarray = F[-1] @ self._end_T if self._has_end else F[-1]
+        return out
 
     def fk(self, Q: Any) -> np.ndarray:
         """End-effector pose: ``(n,) -> (4, 4)`` or ``(k, n) -> (k, 4, 4)``."""
@@ -307,7 +308,8 @@ class Arm:
         Q, single = self._batch(Q)
         F = self._frames_nk(Q)
         out = np.concatenate([F, self._end(F)[None]]).transpose(1, 0, 2, 3)
-        return out[0] if single else out
+        frames: np.ndarray = out[0] if single else out
+        return frames
 
     def axes(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(T, Z, P)`` for a batch: end poses ``(k, 4, 4)``, joint axes ``z_i`` and points
@@ -345,9 +347,9 @@ class Arm:
 
     def wrap(self, Q: Any) -> np.ndarray:
         """Revolute joint values wrapped to ``[-pi, pi)``; prismatic values unchanged."""
-        Q = np.array(Q, dtype=float)
-        Q[..., self.revolute] = wrap_angle(Q[..., self.revolute])
-        return Q
+        W: np.ndarray = np.array(Q, dtype=float)
+        W[..., self.revolute] = wrap_angle(W[..., self.revolute])
+        return W
 
     def sample_box(self) -> tuple[np.ndarray, np.ndarray]:
         """A finite box holding every distinct configuration inside the limits.
@@ -368,7 +370,8 @@ class Arm:
     def random_configurations(self, rng: np.random.Generator, k: int) -> np.ndarray:
         """``k`` configurations uniform in :meth:`sample_box`."""
         lo, hi = self.sample_box()
-        return lo + rng.random((k, self.n)) * (hi - lo)
+        out: np.ndarray = lo + rng.random((k, self.n)) * (hi - lo)
+        return out
 
     def reach(self) -> float:
         """A bound on the distance from the base to the tool (lengths of the fixed transforms

@@ -20,7 +20,8 @@ from .arm import Arm, Joint
 @functools.lru_cache(maxsize=1)
 def _catalog() -> dict[str, dict[str, Any]]:
     text = resources.files("optframe.ik").joinpath("data/robots.json").read_text(encoding="utf-8")
-    return json.loads(text)["robots"]
+    entries: dict[str, dict[str, Any]] = json.loads(text)["robots"]
+    return entries
 
 
 def robot_names() -> list[str]:
@@ -33,7 +34,8 @@ def robot_entry(name: str) -> dict[str, Any]:
     catalog = _catalog()
     if name not in catalog:
         raise UnknownNameError(suggest(name, catalog, "robot"))
-    return json.loads(json.dumps(catalog[name]))
+    entries: dict[str, Any] = json.loads(json.dumps(catalog[name]))
+    return entries
 
 
 def get_robot(name: str | Arm) -> Arm:

@@ -33,7 +33,7 @@ from .targets import make_target
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``ik`` command to an argparse ``subparsers`` (``func`` returns the exit code)."""
-    p = subparsers.add_parser(
+    p: argparse.ArgumentParser = subparsers.add_parser(
         "ik",
         help="inverse kinematics of a catalog robot",
         description="Solve the inverse kinematics of a catalog robot; solutions print in degrees with their errors.",

@@ -321,7 +321,7 @@ class CompiledLM:
         polish: float | None = None,
     ) -> np.ndarray:
         """The option vector of one call."""
-        opt = self._opt.copy()
+        opt: np.ndarray = self._opt.copy()
         opt[O_TOL_POS], opt[O_TOL_ROT], opt[O_MAX_STARTS] = tol_pos, tol_rot, max_starts
         opt[O_ALL] = 1.0 if all_solutions else 0.0
         opt[O_MAX_SOL] = 0 if max_solutions is None else max_solutions

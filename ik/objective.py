@@ -146,7 +146,8 @@ class IKProblem(Problem):
         dp = np.einsum("ki,ki->k", diff, diff)
         if self.position_mode == "norm":
             dp = np.sqrt(dp)
-        return dp + self.w_rot * self._orientation(T[:, :3, :3])[0]
+        out: np.ndarray = dp + self.w_rot * self._orientation(T[:, :3, :3])[0]
+        return out
 
     def _value_and_gradient(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """e and its gradient, sharing one forward-kinematics pass (Eqs. 16-17).
@@ -199,7 +200,7 @@ class IKProblem(Problem):
         return self._residuals_from(T)
 
     def _residuals_from(self, T: np.ndarray) -> np.ndarray:
-        diff = T[:, :3, 3] - self._Pd
+        diff: np.ndarray = T[:, :3, 3] - self._Pd
         if self.position_only:
             return diff
         R = T[:, :3, :3]

@@ -100,7 +100,8 @@ def _as_transform(T: Any, what: str) -> np.ndarray:
         raise ValueError(f"{what} has non-finite entries")
     if not np.allclose(T[3], [0, 0, 0, 1]) or not np.allclose(R.T @ R, np.eye(3), atol=1e-9) or np.linalg.det(R) < 0:
         raise ValueError(f"{what} must be a rigid transform (rotation block orthonormal, last row 0 0 0 1)")
-    return T
+    transform: np.ndarray = T
+    return transform
 
 
 # Elementary transforms of the DH constructors (cos and sin passed in, so the constructors
@@ -130,7 +131,8 @@ def _twist(alpha: float) -> tuple[float, float]:
 def _readonly(a: Any, dtype: Any = float) -> np.ndarray:
     a = np.array(a, dtype=dtype)
     a.setflags(write=False)
-    return a
+    array: np.ndarray = a
+    return array
 
 
 @dataclass(frozen=True, eq=False)
@@ -204,7 +206,8 @@ class SerialChain:
     @property
     def n(self) -> int:
         """Number of joints."""
-        return self.axis.shape[0]
+        count: int = self.axis.shape[0]
+        return count
 
     def with_limits(self, lower: Any, upper: Any) -> SerialChain:
         """The same chain with other joint limits."""
@@ -238,7 +241,8 @@ def dh_chain(joints: Sequence[Joint], convention: Literal["standard", "modified"
 
 def wrap_angle(x: Any) -> np.ndarray:
     """Angles wrapped to ``[-pi, pi)``."""
-    return np.mod(np.asarray(x) + math.pi, TWO_PI) - math.pi
+    out: np.ndarray = np.mod(np.asarray(x) + math.pi, TWO_PI) - math.pi
+    return out
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -257,4 +261,5 @@ def geometric_jacobian(p: np.ndarray, Z: np.ndarray, P: np.ndarray, revolute: np
     """
     Jv = np.where(revolute[:, None], cross(Z, p[:, None, :] - P), Z)
     Jw = Z * revolute[:, None]
-    return np.concatenate([Jv, Jw], axis=2).transpose(0, 2, 1)
+    out: np.ndarray = np.concatenate([Jv, Jw], axis=2).transpose(0, 2, 1)
+    return out

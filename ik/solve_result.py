@@ -42,7 +42,8 @@ class IKSolution:
 
     @property
     def q_deg(self) -> np.ndarray:
-        return np.degrees(self.q)
+        out: np.ndarray = np.degrees(self.q)
+        return out
 
 
 @dataclass
@@ -204,7 +205,8 @@ class IKBatchResult:
     time: float
 
     def __len__(self) -> int:
-        return self.q.shape[0]
+        count: int = self.q.shape[0]
+        return count
 
     def __str__(self) -> str:
         k = len(self)
@@ -252,4 +254,5 @@ def within_arm_limits(arm: Arm, X: np.ndarray, tol: float = 1e-9) -> np.ndarray:
     with np.errstate(invalid="ignore"):  # unlimited joints (lo = -inf) give nan here, unused below
         shifted = lo + np.mod(X - lo + tol, TWO_PI) - tol  # the smallest representative >= lo - tol
     modular = np.where(np.isfinite(lo), shifted <= hi + tol, True)
-    return np.all(direct | (arm.revolute & modular), axis=1)
+    out: np.ndarray = np.all(direct | (arm.revolute & modular), axis=1)
+    return out

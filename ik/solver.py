@@ -410,7 +410,7 @@ def _forget(key: tuple[int, bool]) -> Any:
 
 def _solver(arm: Arm, **options: Any) -> IKSolver:
     """A cached :class:`IKSolver` for ``arm`` and these options (saves the setup per call)."""
-    per_arm: dict[tuple, IKSolver] | None = arm.__dict__.get(_SOLVERS_ATTR)
+    per_arm: dict[tuple[tuple[str, Any], ...], IKSolver] | None = arm.__dict__.get(_SOLVERS_ATTR)
     if per_arm is None:
         per_arm = arm.__dict__.setdefault(_SOLVERS_ATTR, {})
     key = tuple(options.items())  # (always passed in the same order)

@@ -50,12 +50,14 @@ class Target:
     @property
     def position(self) -> np.ndarray:
         """``P_d``, shape ``(3,)``."""
-        return self.T[:3, 3].copy()
+        out: np.ndarray = self.T[:3, 3].copy()
+        return out
 
     @property
     def rotation(self) -> np.ndarray:
         """``R_d = [d_1, d_2, d_3]`` (columns are the desired x, y, z axes)."""
-        return self.T[:3, :3].copy()
+        out: np.ndarray = self.T[:3, :3].copy()
+        return out
 
     def __repr__(self) -> str:
         p = np.array2string(self.T[:3, 3], precision=4)
@@ -107,7 +109,8 @@ _LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
 
 def _det3(R: np.ndarray) -> float:
     (a, b, c), (d, e, f), (g, h, i) = R.tolist()
-    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    value: float = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    return value
 
 
 def quaternion_to_rotation(quat: Any, *, max_deviation: float = MAX_DEVIATION) -> tuple[np.ndarray, float]:
@@ -236,4 +239,5 @@ def rotation_angle(Rd: np.ndarray, R: np.ndarray) -> np.ndarray:
     ly = M[..., 0, 2] - M[..., 2, 0]
     lz = M[..., 1, 0] - M[..., 0, 1]
     tr = M[..., 0, 0] + M[..., 1, 1] + M[..., 2, 2]
-    return np.arctan2(0.5 * np.sqrt(lx * lx + ly * ly + lz * lz), 0.5 * (tr - 1.0))
+    out: np.ndarray = np.arctan2(0.5 * np.sqrt(lx * lx + ly * ly + lz * lz), 0.5 * (tr - 1.0))
+    return out

@@ -256,7 +256,8 @@ def _unit_axis(joint: Any, label: str) -> np.ndarray:
     norm = float(np.linalg.norm(axis))
     if not (norm > 1e-12 and math.isfinite(norm)):
         raise URDFError(f"{label}: joint {joint.name!r} has the axis {axis.tolist()} (not a direction)")
-    return axis / norm
+    out: np.ndarray = axis / norm
+    return out
 
 
 # ----------------------------------------------------------------- writing
