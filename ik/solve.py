@@ -118,36 +118,40 @@ def solve_ik(
     ValueError
         An option out of its range (named in the message, see :class:`IKOptions`); all_solutions on a redundant arm.
     """
-    # The common call (a pose array, default options) inline to the cached solver: the per-call cost is the floor.
-    fast_keywords = (method, restarts, tol_pos, tol_rot, all_solutions, position_only, max_time, max_evals)
+    # The common call (a pose array, every option at its default) goes straight to the arm's
+    # cached solver: the per-call cost is the floor. (The tuples are in _FAST_NAMES' order.)
     if (
         options is None
         and x0 is None
-        and fast_keywords + (orientation, position, w_rot) == _DEFAULT_KEYWORDS
+        and (method, restarts, tol_pos, tol_rot, all_solutions, position_only, max_time) == _FAST_DEFAULTS[0]
+        and (max_evals, orientation, position, w_rot) == _FAST_DEFAULTS[1]
         and (res := _solve_fast(arm, target, seed, release_limits)) is not None
     ):
         return res
     arm = get_robot(arm)
-    options = resolve_options(options, {name: value for name, value in locals().items() if name in OPTION_NAMES})
-    return _dispatch(arm, target, seed, x0, options)
+    # The option keywords by name, as the signature lists them (IKOptions checks them, or
+    # resolve_options refuses a changed one beside options=).
+    by_name = {name: value for name, value in locals().items() if name in OPTION_NAMES}
+    return _dispatch(arm, target, seed, x0, resolve_options(options, by_name))
 
 
-#: The option keywords the fast path compares, at their defaults (in its order).
-_DEFAULT_KEYWORDS = tuple(
-    getattr(DEFAULT_OPTIONS, name)
-    for name in (
-        "method",
-        "restarts",
-        "tol_pos",
-        "tol_rot",
-        "all_solutions",
-        "position_only",
-        "max_time",
-        "max_evals",
-        "orientation",
-        "position",
-        "w_rot",
-    )
+#: The options the fast path compares (release_limits it takes either way), and their defaults
+#: in two tuples (each compared in one line).
+_FAST_NAMES = (
+    "method",
+    "restarts",
+    "tol_pos",
+    "tol_rot",
+    "all_solutions",
+    "position_only",
+    "max_time",
+    "max_evals",
+    "orientation",
+    "position",
+    "w_rot",
+)
+_FAST_DEFAULTS = tuple(
+    tuple(getattr(DEFAULT_OPTIONS, name) for name in part) for part in (_FAST_NAMES[:7], _FAST_NAMES[7:])
 )
 
 

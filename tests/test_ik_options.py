@@ -62,6 +62,13 @@ def test_the_public_defaults_are_unchanged():
     }
 
 
+def test_the_fast_path_compares_every_option_but_the_limits_it_takes_either_way():
+    from optframe.ik.solve import _FAST_DEFAULTS, _FAST_NAMES
+
+    assert sorted(_FAST_NAMES + ("release_limits",)) == sorted(FIELDS)
+    assert _FAST_DEFAULTS[0] + _FAST_DEFAULTS[1] == tuple(getattr(DEFAULT_OPTIONS, name) for name in _FAST_NAMES)
+
+
 def test_the_batch_keywords_are_fields_with_the_same_defaults():
     batch = defaults_of(solve_ik_batch)
     assert set(batch) == {"tol_pos", "tol_rot", "restarts", "release_limits", "position_only"}
