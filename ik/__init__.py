@@ -142,6 +142,7 @@ FAMILY = {name: _factory(name) for name in robot_names()} | {"urdf": ik_urdf}
 __all__ = [
     "Arm",
     "FAMILY",
+    "FAMILY_OPTIONS",
     "IKBatchResult",
     "IKOptions",
     "IKProblem",
