@@ -29,6 +29,7 @@ import numpy as np
 from optframe.errors import ShapeError
 
 from .serial_chain import TWO_PI, Joint, SerialChain, _as_transform, cross, dh_chain, geometric_jacobian, wrap_angle
+from .urdf import arm_to_urdf, chain_from_urdf
 
 if TYPE_CHECKING:
     from os import PathLike
@@ -149,19 +150,46 @@ class Arm:
 
     @classmethod
     def from_urdf(
-        cls, urdf: str | PathLike[str], base_link: str | None = None, tip_link: str | None = None, **kw: Any
+        cls,
+        urdf: str | PathLike[str],
+        base_link: str | None = None,
+        tip_link: str | None = None,
+        *,
+        continuous_limits: Sequence[float] | None = None,
+        base: Any = None,
+        tool: Any = None,
+        name: str | None = None,
     ) -> Arm:
-        """An arm from a URDF file or string: the chain from ``base_link`` (default: the
-        root) to ``tip_link`` (default: the only leaf). See :func:`.urdf.arm_from_urdf`.
-        """
-        from .urdf import arm_from_urdf  # yourdfpy is optional: imported on use
+        """An arm from a URDF file path or XML string (parsed by yourdfpy, see :mod:`.urdf`).
 
-        return arm_from_urdf(urdf, base_link=base_link, tip_link=tip_link, **kw)
+        Parameters
+        ----------
+        urdf : str or path-like
+            A file path, or the XML text itself (a string starting with ``<``).
+        base_link, tip_link : str, optional
+            The chain's ends. Default: the root link, and the only leaf below the base (an error
+            names the leaves when there are several).
+        continuous_limits : (lo, hi), optional
+            Limits (rad) for ``continuous`` joints; default none (periodic, see :mod:`.urdf`).
+        base, tool : (4, 4) array_like, optional
+            Extra transforms before the base link and after the tip link.
+        name : str, optional
+            Default: the robot's name in the URDF.
+        """
+        chain, robot, base_name, tip_name, label = chain_from_urdf(
+            urdf, base_link, tip_link, continuous_limits=continuous_limits
+        )
+        return cls.from_chain(
+            chain,
+            convention="urdf",
+            base=base,
+            tool=tool,
+            name=name or robot,
+            source=f"{label}: chain {base_name} -> {tip_name}",
+        )
 
     def to_urdf(self, name: str | None = None) -> str:
         """The arm as a URDF description (see :func:`.urdf.arm_to_urdf`)."""
-        from .urdf import arm_to_urdf
-
         return arm_to_urdf(self, name=name)
 
     # ----------------------------------------------------------------- construction
@@ -247,7 +275,7 @@ class Arm:
         """
         QT = Q.T
         theta = QT * self.revolute[:, None] + self._theta0 if self._pri_idx.size else QT + self._theta0
-        A = np.cos(theta)[..., None, None] * self._Mc + np.sin(theta)[..., None, None] * self._Ms + self._M1
+        A: np.ndarray = np.cos(theta)[..., None, None] * self._Mc + np.sin(theta)[..., None, None] * self._Ms + self._M1
         if self._pri_idx.size:
             A += (QT * self.prismatic[:, None] + self._d0)[..., None, None] * self._Md
         return A
@@ -264,7 +292,8 @@ class Arm:
         return F
 
     def _end(self, F: np.ndarray) -> np.ndarray:
-        return F[-1] @ self._end_T if self._has_end else F[-1]
+        out: np.ndarray = F[-1] @ self._end_T if self._has_end else F[-1]
+        return out
 
     def fk(self, Q: Any) -> np.ndarray:
         """End-effector pose: ``(n,) -> (4, 4)`` or ``(k, n) -> (k, 4, 4)``."""
@@ -279,7 +308,8 @@ class Arm:
         Q, single = self._batch(Q)
         F = self._frames_nk(Q)
         out = np.concatenate([F, self._end(F)[None]]).transpose(1, 0, 2, 3)
-        return out[0] if single else out
+        frames: np.ndarray = out[0] if single else out
+        return frames
 
     def axes(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(T, Z, P)`` for a batch: end poses ``(k, 4, 4)``, joint axes ``z_i`` and points
@@ -317,9 +347,9 @@ class Arm:
 
     def wrap(self, Q: Any) -> np.ndarray:
         """Revolute joint values wrapped to ``[-pi, pi)``; prismatic values unchanged."""
-        Q = np.array(Q, dtype=float)
-        Q[..., self.revolute] = wrap_angle(Q[..., self.revolute])
-        return Q
+        W: np.ndarray = np.array(Q, dtype=float)
+        W[..., self.revolute] = wrap_angle(W[..., self.revolute])
+        return W
 
     def sample_box(self) -> tuple[np.ndarray, np.ndarray]:
         """A finite box holding every distinct configuration inside the limits.
@@ -340,7 +370,8 @@ class Arm:
     def random_configurations(self, rng: np.random.Generator, k: int) -> np.ndarray:
         """``k`` configurations uniform in :meth:`sample_box`."""
         lo, hi = self.sample_box()
-        return lo + rng.random((k, self.n)) * (hi - lo)
+        out: np.ndarray = lo + rng.random((k, self.n)) * (hi - lo)
+        return out
 
     def reach(self) -> float:
         """A bound on the distance from the base to the tool (lengths of the fixed transforms
