@@ -1,7 +1,6 @@
-"""The IK wing keeps the shape the kernel keeps (tests/test_code_size.py scans optframe/,
-algorithms/, problems/ and studies/; this scans ik/): no module over 450 lines, no function over
-60 (``def`` to last line), and no import circle between its modules, lazy imports included
-(imports under ``if TYPE_CHECKING`` are annotations only and do not count).
+"""No import circle between the modules of any package: the kernel in its layers, each wing,
+each plugin package; lazy imports included (imports under ``if TYPE_CHECKING`` are annotations
+only and do not count). Sizes are tests/test_code_size.py's; layers, tests/test_kernel_imports.py's.
 """
 
 from __future__ import annotations
@@ -9,20 +8,10 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-IK = Path(__file__).resolve().parents[1] / "ik"
-MODULES = sorted(IK.glob("*.py"))
+import pytest
 
-
-def test_no_module_over_450_lines_and_no_function_over_60():
-    long_modules = {p.name: n for p in MODULES if (n := len(p.read_text().splitlines())) > 450}
-    long_functions = {}
-    for path in MODULES:
-        for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
-                length = (node.end_lineno or node.lineno) - node.lineno + 1
-                if length > 60:
-                    long_functions[f"{path.name}::{node.name}"] = length
-    assert not long_modules and not long_functions, (long_modules, long_functions)
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("optframe", "studies", "ik", "algorithms", "algorithms/peers", "problems/hedar", "problems/bbob")
 
 
 def _is_type_checking(node: ast.AST) -> bool:
@@ -60,8 +49,10 @@ def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
     return found
 
 
-def test_no_import_circle_in_the_wing():
-    graph = {p.stem: imports(ast.parse(p.read_text())) - {p.stem} for p in MODULES}
+@pytest.mark.parametrize("package", PACKAGES)
+def test_no_import_circle_in_the_package(package):
+    modules = sorted((ROOT / package).glob("*.py"))
+    graph = {p.stem: imports(ast.parse(p.read_text())) - {p.stem} for p in modules}
     assert not cycles(graph), cycles(graph)
 
 
