@@ -34,8 +34,9 @@ from typing import ClassVar, TypeVar
 import numpy as np
 
 from optframe.algorithm import Algorithm, Outcome, Start, require_stop_rule, start_point
+from optframe.call_checks import all_finite
 from optframe.errors import ParameterError
-from optframe.evaluator import Evaluator, all_finite
+from optframe.evaluator import Evaluator
 from optframe.params import Params, param
 from optframe.result import Stopping
 

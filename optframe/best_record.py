@@ -46,6 +46,7 @@ class BestRecord(ABC):
 
     @property
     def trace_length(self) -> int:
+        """The number of improvements recorded (rows of :attr:`trace`)."""
         return len(self._trace_f)
 
     @property

@@ -56,6 +56,7 @@ import numpy as np
 
 from .best_record import BestRecord
 from .bounds import BoxCheck
+from .call_checks import all_finite, objective_error, out_of_bounds_error, single_gradient, single_value
 from .errors import (
     BudgetExhausted,
     CallbackError,
@@ -63,7 +64,6 @@ from .errors import (
     NonFiniteStop,
     ObjectiveError,
     OptframeError,
-    OutOfBoundsError,
     ShapeError,
     StopRun,
     TimeLimitReached,
@@ -72,13 +72,6 @@ from .errors import (
 from .fdiff import central_difference
 from .problem import Problem
 from .result import IterationInfo as IterationInfo  # (its old import path, kept)
-
-
-def all_finite(a: np.ndarray) -> bool:
-    """Whether every entry of ``a`` is finite, cheaply: a finite sum proves it with one
-    reduction; only a non-finite sum (which overflow alone can also give) is checked in full.
-    """
-    return math.isfinite(float(np.add.reduce(a, axis=None))) or bool(np.isfinite(a).all())
 
 
 class Evaluator(BestRecord):
@@ -97,6 +90,35 @@ class Evaluator(BestRecord):
     callback : callable, optional
         ``callback(IterationInfo)``, called at the end of every iteration; returning True (or
         raising ``StopIteration``) ends the run with ``stop_reason="callback"``.
+
+    Attributes
+    ----------
+    problem : Problem
+        The problem evaluated.
+    n : int
+        Its dimension.
+    lower, upper : ndarray
+        Its bounds, ``(n,)`` each (``-inf``/``inf`` where unbounded).
+    nfev, njev, nit : int
+        Evaluations (finite-difference ones included), gradient evaluations and iterations so
+        far; a plugin reads them, never writes them.
+    max_evals : float
+        The budget (``inf`` without one); :attr:`remaining` is what is left of it.
+    max_time : float or None
+        The wall-time limit in seconds; :attr:`elapsed` is the time since the evaluator began.
+    target : float
+        The value that ends the run when reached (``-inf`` without one).
+    nonfinite : {"stop", "inf"}
+        The non-finite policy (module docstring).
+    best_x, best_f : ndarray or None, float
+        The best point so far and its value (``None``, ``inf`` before the first evaluation).
+    scope_x, scope_f : ndarray or None, float
+        The best point since :meth:`begin_scope` (the whole run until a chain starts a scope).
+    trace : ndarray
+        ``(m, 2)``: ``(nfev, best f)`` at every improvement of the best value; ``trace_length``
+        is ``m``.
+    stage : str
+        The name of the stage now running (set by the chain; shown in error messages).
     """
 
     def __init__(
@@ -150,6 +172,7 @@ class Evaluator(BestRecord):
 
     @property
     def elapsed(self) -> float:
+        """Seconds since the evaluator was made (the clock ``max_time`` is read on)."""
         return time.perf_counter() - self.start_time
 
     @property
@@ -258,7 +281,7 @@ class Evaluator(BestRecord):
             return self._fd_gradient(x)
         self._before(0)
         self._check_point(x)
-        g = self._single_gradient(self._user(self._g, x[None, :]))
+        g = single_gradient(self._user(self._g, x[None, :]), self.n)
         self.njev += 1
         self._check_gradient(x, g)
         return g
@@ -274,7 +297,7 @@ class Evaluator(BestRecord):
         self._before(1)
         self._check_point(x)
         f, g = self._user(self._fg, x[None, :])
-        f, g = self._single(f), self._single_gradient(g)
+        f, g = single_value(f), single_gradient(g, self.n)
         self.nfev += 1
         self.njev += 1
         f = self._settle(x, f)
@@ -376,20 +399,6 @@ class Evaluator(BestRecord):
         assert signal is not None
         raise signal.with_traceback(None)
 
-    @staticmethod
-    def _single(values: Any) -> float:
-        """The one value of a one-point call (``(1,)`` by the contract; anything of size 1 is taken)."""
-        if type(values) is np.ndarray and values.shape == (1,):
-            return float(values[0])
-        return float(np.asarray(values).reshape(-1)[0])
-
-    def _single_gradient(self, G: Any) -> np.ndarray:
-        """The one gradient ``(n,)`` of a one-point call (``(1, n)`` by the contract)."""
-        if type(G) is np.ndarray and G.dtype == np.float64 and G.shape == (1, self.n):
-            row: np.ndarray = G[0]
-            return row
-        return np.asarray(G, dtype=float).reshape(self.n)
-
     def _check_point(self, x: np.ndarray) -> None:
         if not self._box.contains_point(x):
             self._out_of_bounds(x[None, :])
@@ -402,13 +411,10 @@ class Evaluator(BestRecord):
         return self._box.shaped(k)
 
     def _out_of_bounds(self, X: np.ndarray) -> None:
-        bad = ~((X >= self.lower) & (X <= self.upper))
-        row, col = np.argwhere(bad)[0]
-        raise OutOfBoundsError(
-            f"{self.problem.name}: point {format_point(X[row])} is outside the bounds: variable {col} = "
-            f"{float(X[row, col])!r} not in [{float(self.lower[col])!r}, {float(self.upper[col])!r}]"
-            + (f" (stage {self.stage!r})" if self.stage else "")
-        )
+        raise out_of_bounds_error(self.problem.name, self.stage, X, self.lower, self.upper)
+
+    def _objective_error(self, exc: Exception, X: np.ndarray) -> ObjectiveError:
+        return objective_error(self.problem.name, exc, X)
 
     def _user(self, func: Callable[..., Any], X: np.ndarray) -> Any:
         try:
@@ -417,10 +423,6 @@ class Evaluator(BestRecord):
             raise
         except Exception as exc:
             raise self._objective_error(exc, X) from exc
-
-    def _objective_error(self, exc: Exception, X: np.ndarray) -> ObjectiveError:
-        where = f"x = {format_point(X[0])}" + (f" (in a batch of {X.shape[0]})" if X.shape[0] > 1 else "")
-        return ObjectiveError(f"{self.problem.name}: objective raised {type(exc).__name__}: {exc} at {where}", X[0])
 
     def _check_gradient(self, x: np.ndarray, g: np.ndarray) -> None:
         if not all_finite(g):

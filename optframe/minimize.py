@@ -61,7 +61,16 @@ def minimize(
     bounds : sequence of (min, max) pairs or ``scipy.optimize.Bounds``
         Required for a callable; comes from the problem otherwise.
     method : str, Algorithm or Chain
-        A spec string such as ``"em(m=10)>mdfp(step=0.5)"`` or a registered name.
+        A registered name or a spec string chaining them (``"em(m=10)>mdfp(step=0.5)"``,
+        ``"(cmaes>bfgs)*"`` restarted until the budget ends); ``optframe list algorithms`` shows
+        each with its parameters. The built-ins: ``auto`` (the default, a portfolio planned
+        from the problem); the paper's ``em``, ``mdfp`` and ``em-mdfp`` (``em-mdfp-ik`` for IK);
+        quasi-Newton ``dfp``, ``bfgs``, ``lm``; ``ccd``, ``axis_scan``; ``cmaes``,
+        ``random_search``, ``sample``; derivative-free ``bobyqa``, ``newuoa``, ``sbplx``,
+        ``cobyqa``, ``powell``, ``descent``; peers ``scipy:<method>`` (``de``,
+        ``dual_annealing``, ``shgo``, ``direct``, ``basinhopping``, ``lbfgsb``, ...),
+        ``nlopt:<algorithm>`` (``gn_direct_l``, ``gn_mlsl_lds``, ``ln_bobyqa``, ...) and
+        ``cma``, ``cma:ipop``, ``cma:bipop`` (pycma, the ``[peers]`` extra).
     x0 : array_like, optional
         A start point ``(n,)`` or population ``(m, n)``, inside the bounds.
     jac : callable or True, optional
@@ -89,6 +98,16 @@ def minimize(
         and ``success``: the problem's own judge (``|fun - f_star| <= atol`` with a known
         optimum or ``f_star=``), else ``fun <= target`` with a ``target``, else None (nothing
         then tells a global minimum; ``stop_reason`` says why the run ended).
+
+    Examples
+    --------
+    >>> import numpy as np, optframe
+    >>> res = optframe.minimize(lambda x: float(np.sum((x - 0.3) ** 2)), [(-1, 1)] * 3, seed=1, max_evals=500)
+    >>> bool(abs(res.fun) < 1e-10), res.nfev <= 500
+    (True, True)
+    >>> res = optframe.minimize("hedar:branin", method="em-mdfp", seed=1, max_evals=3000)
+    >>> res.success, round(res.fun, 6), res.stop_reason  # Branin's minimum is 5 / (4 pi) = 0.397887
+    (True, 0.397887, 'gtol')
     """
     max_evals = _scipy_keywords(options, max_evals)
     problem = _problem_of_call(fun, bounds, jac, options)

@@ -26,6 +26,12 @@ FOLDERS = ("optframe", "algorithms", "problems", "studies", "ik")
 # is "path::function" with the reason. Empty today: every long body so far was logic.
 DECLARATIVE_TABLES: dict[str, str] = {}
 
+# Front doors whose docstring is their reader's manual page (numpydoc: every parameter, the list
+# of methods, examples): counted without the docstring, so that only the code is held to 60 lines.
+FRONT_DOORS: dict[str, str] = {
+    "optframe/minimize.py::minimize": "the API page of optframe.minimize: its methods and examples",
+}
+
 # Modules over the limit on purpose, with the reason. Empty: the evaluator (issue 15 item 7,
 # "keeps one module") is one module under the limit, its best-point record a base class in
 # optframe/best_record.py and its finite differences in optframe/fdiff.py.
@@ -70,11 +76,21 @@ def _collect(node: ast.AST, path: str, prefix: str, found: dict[str, int]) -> No
             name = prefix + child.name
             if not isinstance(child, ast.ClassDef):
                 length = (child.end_lineno or child.lineno) - child.lineno + 1
+                if f"{path}::{name}" in FRONT_DOORS:
+                    length -= _docstring_lines(child)
                 if length > MAX_FUNCTION_LINES:
                     found[f"{path}::{name}"] = length
             _collect(child, path, name + ".", found)
         else:
             _collect(child, path, prefix, found)
+
+
+def _docstring_lines(node: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
+    first = node.body[0]
+    is_doc = (
+        isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) and isinstance(first.value.value, str)
+    )
+    return (first.end_lineno or first.lineno) - first.lineno + 1 if is_doc else 0
 
 
 def test_no_module_over_450_lines():
@@ -104,6 +120,10 @@ def test_the_allowlists_name_only_real_offenders():
     functions, modules = long_functions(), long_modules()
     assert set(DECLARATIVE_TABLES) <= set(functions), "a declarative-table entry is no longer over the limit"
     assert set(ONE_MODULE_BY_DESIGN) <= set(modules), "a module kept whole is within the limit now: drop its entry"
+    for key in FRONT_DOORS:  # a front door is listed only while its docstring is what makes it long
+        path, name = key.split("::")
+        node = next(n for n in ast.walk(ast.parse((ROOT / path).read_text())) if getattr(n, "name", "") == name)
+        assert node.end_lineno - node.lineno + 1 > MAX_FUNCTION_LINES, f"{key} is short now: drop its entry"
 
 
 def test_the_scan_finds_long_functions_and_methods(tmp_path):

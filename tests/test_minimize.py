@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pytest
 from scipy.optimize import Bounds
@@ -157,3 +159,15 @@ def test_default_method_is_the_auto_portfolio():
 
     assert res.method == DEFAULT_METHOD == "auto"
     assert len(res.stages) > 3 and res.fun < 1e-10 and res.nfev == 10_000  # global and local stages, whole budget
+
+
+def test_the_docstring_examples_run():
+    import doctest
+
+    import optframe.minimize as _  # noqa: F401 (the module, shadowed on the package by the function)
+
+    module = sys.modules["optframe.minimize"]
+    runner = doctest.DocTestRunner()
+    for test in doctest.DocTestFinder().find(module.minimize, "minimize", globs={}):
+        runner.run(test)
+    assert runner.tries >= 4 and runner.failures == 0
