@@ -12,6 +12,8 @@ import sys
 import textwrap
 from pathlib import Path
 
+import pytest
+
 from optframe.ik import engine, engine_cache
 from optframe.ik.engine_cache import STAMP, cache_dir_of, refresh_cache
 
@@ -87,15 +89,23 @@ def _run(root: Path, guard: bool) -> int:
     return int(out.stdout.split()[-1])
 
 
-def test_a_caller_sees_its_edited_callee_through_the_cache(tmp_path):
+@pytest.mark.parametrize(
+    "guards",
+    [
+        (True,),
+        # without the guard numba loads the stale caller: the reason for the guard, recorded so
+        # that the slow run fails once numba tracks callees itself (two more fresh processes)
+        pytest.param((False, True), marks=pytest.mark.slow),
+    ],
+)
+def test_a_caller_sees_its_edited_callee_through_the_cache(tmp_path, guards):
     """End to end, in fresh processes: a cached caller in one file, its callee in another. With
-    the guard the caller sees the callee's edit; without it numba loads the stale caller (the
-    reason for the guard; the test records that too, so it fails if the guard is not needed)."""
+    the guard the caller sees the callee's edit."""
     pkg = tmp_path / "pkg"
     pkg.mkdir()
     (pkg / "__init__.py").write_text(textwrap.dedent(PACKAGE_INIT))
     (pkg / "caller.py").write_text(CALLER)
-    for guard in (False, True):
+    for guard in guards:
         (pkg / "callee.py").write_text(CALLEE.format(1))
         assert _run(tmp_path, guard) == 1001  # compiled and cached
         (pkg / "callee.py").write_text(CALLEE.format(22))  # (another size: numba's own stamp sees it)
