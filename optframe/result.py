@@ -72,13 +72,18 @@ def checked_stop_reason(name: str, category: str, doc: str, source: str) -> Stop
         )
     known = _BUILTINS.get(name)
     if known is not None:
-        if known.category != category:
-            raise RegistryError(
-                f"stop reason {name!r} is already declared as {known.category!r} by {known.source}; "
-                f"{source} declares it {category!r}"
-            )
+        _refuse_another_category(name, known, category, source)
         return known
     return StopReason(category, doc, source)
+
+
+def _refuse_another_category(name: str, known: StopReason, category: str, source: str) -> None:
+    """A global reason keeps one category: declaring it with another is refused, naming both."""
+    if known.category != category:
+        raise RegistryError(
+            f"stop reason {name!r} is already declared as {known.category!r} by {known.source}; "
+            f"{source} declares it {category!r}"
+        )
 
 
 def declare_stop_reason(name: str, category: str, doc: str, *, source: str = "python") -> None:
@@ -104,11 +109,7 @@ def declare_stop_reason(name: str, category: str, doc: str, *, source: str = "py
     declared = checked_stop_reason(name, category, doc, source)
     known = _REASONS.get(name)
     if known is not None:
-        if known.category != category:
-            raise RegistryError(
-                f"stop reason {name!r} is already declared as {known.category!r} by {known.source}; "
-                f"{source} declares it {category!r}"
-            )
+        _refuse_another_category(name, known, category, source)
         return
     _REASONS[name] = declared
 
