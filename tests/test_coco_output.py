@@ -3,8 +3,8 @@
 The evaluation counts COCO's files log are the evaluator's: counted here independently by
 wrapping cocoex's evaluation, they equal the store's ``nfev`` and the counts in the .info and
 .dat files. cocopp (run as ``python -m cocopp`` in a subprocess, Agg backend, in a temp dir)
-reads one algorithm's data on 2 functions x 2 dimensions without an error (both algorithms,
-compared, in the slow run: tests/conftest.py).
+reads both algorithms' data on 2 functions x 2 dimensions without an error (in the slow run,
+tests/conftest.py, which CI makes; the default run checks the files against the store).
 """
 
 from __future__ import annotations
@@ -162,20 +162,12 @@ def test_dat_lines_are_the_trace(tiny):
             assert first in logged, f"{run.problem}: the first hit of {target:.1e} ({first} evaluations) is not logged"
 
 
-@pytest.mark.parametrize(
-    "size",
-    [
-        "small",  # one algorithm, cocopp in a hurry (few bootstrap samples): about 10 s
-        pytest.param("full", marks=pytest.mark.slow),  # both, compared, cocopp's own settings: 20-45 s
-    ],
-)
-def test_cocopp_reads_the_data(tiny, tmp_path, size):
+@pytest.mark.slow  # cocopp's start-up and figures: 20-45 s (CI runs it in its slow pass)
+def test_cocopp_reads_the_data(tiny, tmp_path):
     pytest.importorskip("cocopp")
     root, _, folders = tiny
     env = {**os.environ, "MPLBACKEND": "Agg"}
-    chosen = [folders["cma:bipop"]] if size == "small" else list(folders.values())
-    hurry = ["--in-a-hurry=1000"] if size == "small" else []
-    cmd = [sys.executable, "-m", "cocopp", *hurry, "-o", str(tmp_path / "ppdata"), *map(str, chosen)]
+    cmd = [sys.executable, "-m", "cocopp", "-o", str(tmp_path / "ppdata"), *map(str, folders.values())]
     done = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     assert "ALL done" in done.stdout

@@ -27,9 +27,10 @@ import _study_problems as sp
 
 psutil = pytest.importorskip("psutil")  # comes with dask[distributed] (the [all] extra)
 
-#: The long fault tests (ten Dask attempts, about 3 minutes; killing a Dask runner) run only when
-#: asked (tests/conftest.py): ``OPTFRAME_SLOW_TESTS=1 python -m pytest tests/test_reliability_faults.py``.
-#: The default run makes one Dask attempt (test_dask_records_exactly_the_runs_that_kill_their_worker).
+#: The long fault tests (the Dask attempts, about 3 minutes; killing a runner with SIGKILL; a
+#: second runner; a full disk) run only when asked (tests/conftest.py), as CI does:
+#: ``OPTFRAME_SLOW_TESTS=1 python -m pytest tests/test_reliability_faults.py``. The default run
+#: keeps the faults that take a few seconds: SIGTERM to a process runner, runs that fail.
 slow = pytest.mark.slow
 
 
@@ -153,7 +154,9 @@ def _kill_all(procs: list) -> None:
 
 # ---------------------------------------------------------------------- item 7: no leaked processes
 @pytest.mark.parametrize("executor", ["process", pytest.param("dask", marks=slow)])
-@pytest.mark.parametrize("signum", [signal.SIGKILL, signal.SIGTERM], ids=["SIGKILL", "SIGTERM"])
+@pytest.mark.parametrize(
+    "signum", [pytest.param(signal.SIGKILL, marks=slow), signal.SIGTERM], ids=["SIGKILL", "SIGTERM"]
+)
 def test_killing_the_runner_leaves_no_process_behind(tmp_path, signum, executor):
     if executor == "dask":
         pytest.importorskip("distributed")
@@ -273,8 +276,9 @@ def _dask_matches_the_process_executor(tmp_path: Path, repetitions: int, attempt
         assert max(times) <= 3 * normal, (times, normal)
 
 
+@slow
 def test_dask_records_exactly_the_runs_that_kill_their_worker(tmp_path):
-    """One attempt in the default run (about 15 s on 2 busy cores); ten in the slow test below."""
+    """One attempt (about 12 s on 2 cores); ten in the test below."""
     _dask_matches_the_process_executor(tmp_path, repetitions=2, attempts=1)
 
 
@@ -285,6 +289,7 @@ def test_dask_with_crashing_runs_ten_times_gives_identical_stores(tmp_path):
 
 
 # ---------------------------------------------------------------------- item 9: one runner per store
+@slow
 def test_a_second_runner_on_the_same_store_is_refused_naming_the_holder(tmp_path):
     text = sp.study_text("two", repetitions=40, algorithms=ONE_ALGORITHM, problems=SLOW.replace("0.005", "0.02"))
     path = _write(tmp_path, text)  # about 8 s of work: the first runner is still busy when the second starts
@@ -343,6 +348,7 @@ def small_disk(tmp_path):
         subprocess.run(["umount", "-l", str(where)], capture_output=True)
 
 
+@slow
 def test_a_full_disk_ends_the_run_with_one_line_and_resume_gives_the_same_store(tmp_path, small_disk):
     text = sp.study_text("full", repetitions=400, algorithms=ONE_ALGORITHM, stopping="max_evals = 60")
     path = _write(tmp_path, text)

@@ -54,11 +54,19 @@ def count(store) -> int:
 
 
 # ---------------------------------------------------------------------- executors
-def test_serial_processes_and_dask_give_identical_stores(tmp_path):
+@pytest.mark.parametrize(
+    "executors",
+    [
+        (("serial", 1), ("process", 2)),  # and Dask through a scheduler's address, below
+        # a local Dask cluster of worker processes (its start-up is most of this test's time)
+        pytest.param((("serial", 1), ("process", 2), ("process", 1), ("dask", 2)), marks=pytest.mark.slow),
+    ],
+)
+def test_serial_processes_and_dask_give_identical_stores(tmp_path, executors):
     pytest.importorskip("distributed")
     study = load_study(study_file(tmp_path))
     stores = {}
-    for executor, workers in (("serial", 1), ("process", 2), ("process", 1), ("dask", 2)):
+    for executor, workers in executors:
         store = tmp_path / f"{executor}-{workers}.sqlite"
         outcome = run_study(study, executor=executor, workers=workers, store=store, progress=False)
         assert (outcome.done, outcome.failed, outcome.skipped) == (study.n_runs, 0, 0)
