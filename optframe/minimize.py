@@ -69,8 +69,11 @@ def minimize(
         ``random_search``, ``sample``; derivative-free ``bobyqa``, ``newuoa``, ``sbplx``,
         ``cobyqa``, ``powell``, ``descent``; peers ``scipy:<method>`` (``de``,
         ``dual_annealing``, ``shgo``, ``direct``, ``basinhopping``, ``lbfgsb``, ...),
-        ``nlopt:<algorithm>`` (``gn_direct_l``, ``gn_mlsl_lds``, ``ln_bobyqa``, ...) and
-        ``cma``, ``cma:ipop``, ``cma:bipop`` (pycma, the ``[peers]`` extra).
+        ``nlopt:<algorithm>`` (``gn_direct_l``, ``gn_mlsl_lds``, ``ln_bobyqa``, ...),
+        ``cma``, ``cma:ipop``, ``cma:bipop`` (pycma) and the CEC winners ``minion:jso``,
+        ``minion:lsrtde``, ``minion:nlshade_rsp``, ``minion:arrde``, ``minion:lshade``,
+        ``minion:j2020``, ``minion:imode``, ``minion:bipop_acmaes`` (minionpy; both in the
+        ``[peers]`` extra).
     x0 : array_like, optional
         A start point ``(n,)`` or population ``(m, n)``, inside the bounds.
     jac : callable or True, optional
