@@ -40,8 +40,7 @@ def build_chain(spec: str) -> Chain:
     Chain
         The chain; every stage is named by the name it was looked up by.
     """
-    built = _build_stages(parse_chain(spec), depth=0)
-    return Chain([a for a, _ in built], options=[o for _, o in built])
+    return _chain_of(_build_stages(parse_chain(spec), depth=0))
 
 
 def as_chain(method: str | Algorithm | Chain) -> Chain:
@@ -70,16 +69,17 @@ def as_chain(method: str | Algorithm | Chain) -> Chain:
     raise TypeError(f"method must be a spec string, an Algorithm or a Chain, got {type(method).__name__}")
 
 
+def _chain_of(built: list[tuple[Algorithm, StageOptions]]) -> Chain:
+    return Chain([algorithm for algorithm, _ in built], options=[options for _, options in built])
+
+
 def _build_stages(specs: list[ItemSpec], depth: int) -> list[tuple[Algorithm, StageOptions]]:
     if depth > _MAX_ALIAS_DEPTH:
         raise RegistryError("aliases nest too deeply (a cycle?)")
     stages: list[tuple[Algorithm, StageOptions]] = []
     for stage in specs:
         if isinstance(stage, RepeatSpec):
-            body = _build_stages(stage.body, depth)
-            stages.append(
-                (Restart(Chain([a for a, _ in body], options=[o for _, o in body]), **stage.options), StageOptions())
-            )
+            stages.append((Restart(_chain_of(_build_stages(stage.body, depth)), **stage.options), StageOptions()))
             continue
         obj = algorithms.get(stage.name)
         kwargs = dict(stage.kwargs)

@@ -38,7 +38,7 @@ def test_budget_exact_and_box_never_left(name):
     check_budget_exact_and_box_never_left(name, 1_001, restarted=False)
 
 
-def test_a_callback_stop_and_a_time_limit_cross_minion_with_their_reason():
+def test_a_callback_stop_crosses_minion_with_its_reason():
     problem, rec = make_sphere(False)
     res = optframe.minimize(problem, method="minion:jso", seed=1, max_evals=5_000, callback=lambda info: info.nit >= 4)
     assert res.stop_reason == "callback" and res.nit == 4 and rec.nfev == res.nfev

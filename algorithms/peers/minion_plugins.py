@@ -93,15 +93,10 @@ class MinionAlgorithm(Algorithm[MinionParams]):
             try:
                 result = minimizer.optimize()
             except Exception:
-                if generation.own_budget_spent():
-                    return generation.outcome("budget", f"minion {self.algo}: the stage's max_evals was spent")
-                generation.raise_signal()  # the evaluator's stop signal, if that is what ended minion
-                raise
-        if generation.own_budget_spent():
-            return generation.outcome("budget", f"minion {self.algo}: the stage's max_evals was spent")
-        generation.raise_signal()  # a signal minion caught and ended on
-        status = str(result.status)
-        return generation.outcome(_REASONS.get(status, "stopped"), f"minion {self.algo}: {result.message} ({status})")
+                if generation.signal is None:  # minion's own failure, not a stop signal it carried
+                    raise
+                result = None
+        return generation.finish(result, self.algo)
 
     def _budget(self, evaluator: Evaluator) -> int:
         """The evaluations minion plans with: what the evaluator has left (the run's budget, the
@@ -135,14 +130,17 @@ class _Generation:
             raise
         return [float(v) for v in values]
 
-    def own_budget_spent(self) -> bool:
-        """Whether minion ended on the stage's own ``max_evals`` (the run may go on)."""
-        return isinstance(self.signal, BudgetExhausted) and self.ev.nfev < self.outer
-
-    def raise_signal(self) -> None:
-        """Raise the evaluator's stop signal again, if one ended minion's run."""
+    def finish(self, result: Any, algo: str) -> Outcome:
+        """The stage's outcome once minion has returned ``result`` (None: it raised a stop signal):
+        the stage's own ``max_evals`` spent, else the evaluator's stop signal raised again (one
+        minion carried out as text, or caught and ended on), else minion's own status.
+        """
+        if isinstance(self.signal, BudgetExhausted) and self.ev.nfev < self.outer:
+            return self.outcome("budget", f"minion {algo}: the stage's max_evals was spent")
         if self.signal is not None:
             raise self.signal.with_traceback(None)
+        status = str(result.status)
+        return self.outcome(_REASONS.get(status, "stopped"), f"minion {algo}: {result.message} ({status})")
 
     def outcome(self, reason: str, message: str) -> Outcome:
         """The stage's end: its last generation is handed on (the evaluator keeps the best point)."""
